@@ -1,0 +1,45 @@
+"""Shared test fixtures: paths to the repository, the shipped profiles and ../shared references."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("EEGRASP_SHARED", REPO.parent / "shared"))
+ROSEE = SHARED / "reference" / "rosee"
+ROSEE_CONFIGS = ROSEE / "configs"
+PROFILES = REPO / "profiles"
+OBJECTS = REPO / "objects"
+
+
+def rosee_or_skip() -> Path:
+    """Return the ROSEE reference folder, or skip the test with a clear reason when it is absent."""
+    if not (ROSEE_CONFIGS / "urdf").is_dir():
+        pytest.skip(f"reference hands not found at {ROSEE_CONFIGS} (set EEGRASP_SHARED to the shared/ folder)")
+    return ROSEE
+
+
+@pytest.fixture
+def rosee() -> Path:
+    """The ROSEE reference folder (skips when absent)."""
+    return rosee_or_skip()
+
+
+def run_cli(*args: str, input: str | bytes | None = None, timeout: float = 120, cwd: Path | None = None):
+    """Run `python -m eegrasp ARGS` in a subprocess and return the CompletedProcess (text mode)."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    return subprocess.run(
+        [sys.executable, "-m", "eegrasp", *args],
+        input=input,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=cwd or REPO,
+        env=env,
+    )
