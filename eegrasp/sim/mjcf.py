@@ -1,0 +1,444 @@
+"""Build a MuJoCo MJCF model (an XML string) from a `Hand`, optionally with a superquadric object.
+
+The hand's kinematic tree becomes nested bodies (joint origin → body pose, joint axis in the body
+frame, as in URDF); collision shapes become geoms (meshes as their convex hull, inline vertex data,
+so the model is one self-contained file: MuJoCo collides meshes by their convex hull anyway);
+couplings become joint equality constraints (quartic polynomials, fitted on the actuator range);
+passive joints are held at rest by equality constraints; each motor gets a position actuator whose
+gain is the profile's stiffness. Pure numpy: MuJoCo is only needed to compile the string.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from eegrasp.sim.sqmesh import superquadric_mesh
+
+#: default motor stiffness when the profile gives none (N·m/rad, or N/m for prismatic motors)
+DEFAULT_STIFFNESS = 1.0
+#: default tip friction when the finger states none
+DEFAULT_FRICTION = 0.5
+#: collision bit masks: hand geoms touch the object only (no self-collision, no palm-finger jams)
+HAND_CONTYPE, HAND_CONAFFINITY = 1, 2
+OBJECT_CONTYPE, OBJECT_CONAFFINITY = 2, 1
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Numerical and physical settings of the generated model (documented in docs/simulate.md)."""
+
+    timestep: float = 0.002  # s
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0  # frictional/normal impedance ratio: less creep in grasps
+    contact_solref: tuple[float, float] = (0.004, 1.0)  # time constant (s), damping ratio
+    contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
+    coupling_solref: tuple[float, float] = (0.004, 1.0)
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    motor_bandwidth: float = 50.0  # rad/s: natural frequency of each motor with its position loop
+    motor_damping_ratio: float = 1.0
+    joint_armature: float = 1e-6  # coupled/passive joints: numerical regularisation only
+    link_density: float = 1000.0  # kg/m³ for link inertia from collision geometry
+    mesh_rings: int = 24  # superquadric mesh resolution (rings, meridians = 2 × rings)
+    maxhullvert: int = 64  # vertices kept per hand convex hull
+    pad_torsion: float = 0.002  # m: torsional friction of a finger pad when the plan states none
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """The simulated object: a superquadric at its planned pose, with mass and friction."""
+
+    name: str
+    a: tuple[float, float, float]
+    epsilon: tuple[float, float]
+    position: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]  # object frame → palm frame
+    mass: float
+    friction: float = DEFAULT_FRICTION
+    hold: bool = True  # weld it in place at the start (released by the scenario)
+
+
+@dataclass(frozen=True)
+class CouplingFit:
+    """One coupled joint as MuJoCo sees it: y = c0 + c1 x + … + c4 x^4 over the source range."""
+
+    joint: str
+    source: str | None  # actuated joint, or None for a joint held at rest
+    coef: tuple[float, float, float, float, float]
+    max_error: float  # rad (or m) over the source's range; 0 for exact (linear) couplings
+    exact: bool
+    kind: str  # "linear", "polynomial" or "rest"
+
+
+@dataclass(frozen=True)
+class MjcfModel:
+    """A generated model: the XML and what was decided while building it."""
+
+    xml: str
+    hand: str
+    actuators: tuple[str, ...]
+    stiffness: tuple[float, ...]
+    couplings: tuple[CouplingFit, ...]
+    link_finger: dict[str, str | None]  # link → finger that owns it (None: palm / shared)
+    body_of_link: dict[str, str]
+    object_body: str | None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    def coupling_summary(self) -> list[dict[str, Any]]:
+        """JSON-ready list of the couplings with their fit errors."""
+        return [
+            {"joint": c.joint, "source": c.source, "kind": c.kind, "polycoef": list(c.coef),
+             "max_fit_error": c.max_error}
+            for c in self.couplings
+        ]
+
+
+# ------------------------------------------------------------------------------------ helpers
+def _f(v: float) -> str:
+    """Format one float compactly and deterministically (no '-0')."""
+    v = float(v)
+    if v == 0.0 or abs(v) < 1e-15:
+        return "0"
+    return f"{v:.10g}"
+
+
+def _vec(values: Any) -> str:
+    """Space-separated floats for an XML attribute."""
+    return " ".join(_f(v) for v in np.asarray(values, dtype=float).ravel())
+
+
+def mat_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix → unit quaternion (w, x, y, z) with w ≥ 0 (MuJoCo's order)."""
+    R = np.asarray(R, dtype=float)
+    t = np.trace(R)
+    if t > 0:
+        s = math.sqrt(t + 1.0) * 2
+        q = np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s])
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
+        q = np.array([(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s])
+    elif R[1, 1] > R[2, 2]:
+        s = math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
+        q = np.array([(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s])
+    else:
+        s = math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
+        q = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s])
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0 else q
+
+
+def _join(*parts: str) -> str:
+    """Join non-empty attribute strings with single spaces."""
+    return " ".join(p for p in parts if p)
+
+
+def _pose_attrs(T: np.ndarray) -> str:
+    """pos/quat attributes of a 4×4 transform (omitted when identity)."""
+    T = np.asarray(T, dtype=float)
+    out = []
+    if np.any(np.abs(T[:3, 3]) > 1e-15):
+        out.append(f'pos="{_vec(T[:3, 3])}"')
+    q = mat_to_quat(T[:3, :3])
+    if abs(q[0] - 1.0) > 1e-15:
+        out.append(f'quat="{_vec(q)}"')
+    return " ".join(out)
+
+
+def _hull_vertices(vertices: np.ndarray) -> np.ndarray | None:
+    """Vertices of the convex hull of a point set (sorted, deterministic), None if degenerate."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    v = np.asarray(vertices, dtype=float)
+    if len(v) < 4:
+        return None
+    try:
+        hull = ConvexHull(v)
+    except (QhullError, ValueError):
+        return None
+    return v[np.sort(hull.vertices)]
+
+
+def link_fingers(hand: Any) -> dict[str, str | None]:
+    """Map each link to the finger whose chain alone contains it (None for palm/shared links)."""
+    owners: dict[str, list[str]] = {link: [] for link in hand.links}
+    for finger in hand.fingers:
+        for link in finger.links:
+            owners.setdefault(link, []).append(finger.name)
+    # links below a finger's tip (e.g. a tip frame) belong to that finger too
+    out: dict[str, str | None] = {}
+    for link, names in owners.items():
+        out[link] = names[0] if len(set(names)) == 1 else None
+    children: dict[str, list[str]] = {}
+    for j in hand.joints:
+        children.setdefault(j.parent, []).append(j.child)
+    for finger in hand.fingers:
+        stack = list(children.get(finger.links[-1], [])) if finger.links else []
+        while stack:
+            link = stack.pop()
+            if out.get(link) is None and not owners.get(link):
+                out[link] = finger.name
+            stack.extend(children.get(link, []))
+    return out
+
+
+# --------------------------------------------------------------------------------- couplings
+def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
+    """Express every non-actuated, non-fixed joint as a quartic of its actuated root (or at rest).
+
+    The target is `hand.joint_positions` (the hand's own coupling evaluation, chains resolved,
+    clamping included) sampled over the root actuator's range; linear couplings come out exact,
+    nonlinear ones are least-squares quartics whose max error is reported.
+    """
+    na = len(hand.actuators)
+    lo = np.asarray(hand.actuator_lower, dtype=float)
+    hi = np.asarray(hand.actuator_upper, dtype=float)
+    base = np.clip(np.zeros(na), lo, hi)
+    fits: list[CouplingFit] = []
+    for jidx, joint in enumerate(hand.joints):
+        if joint.type == "fixed" or joint.name in hand.actuator_index:
+            continue
+        root = hand.mimic_root(joint.name) if joint.mimic is not None and not joint.passive else None
+        if root is None:
+            rest = float(getattr(joint, "rest", 0.0) or 0.0)
+            fits.append(CouplingFit(joint.name, None, (rest, 0.0, 0.0, 0.0, 0.0), 0.0, True, "rest"))
+            continue
+        a = hand.actuator_index[root]
+        x = np.linspace(lo[a], hi[a], samples)
+        qa = np.tile(base, (samples, 1))
+        qa[:, a] = x
+        y = np.asarray(hand.joint_positions(qa), dtype=float)[:, jidx]
+        fit = None
+        for deg, kind in ((1, "linear"), (4, "polynomial")):
+            poly = np.polynomial.Polynomial.fit(x, y, deg).convert()
+            c = np.zeros(5)
+            c[: len(poly.coef)] = poly.coef
+            err = float(np.max(np.abs(np.polynomial.polynomial.polyval(x, c) - y)))
+            scale = max(1.0, float(np.max(np.abs(y))))
+            if deg == 1 and err <= 1e-9 * scale:
+                fit = CouplingFit(joint.name, root, tuple(float(v) for v in c), 0.0, True, kind)
+                break
+            if deg == 4:
+                fit = CouplingFit(joint.name, root, tuple(float(v) for v in c), err, False, kind)
+        assert fit is not None
+        fits.append(fit)
+    return tuple(fits)
+
+
+# ----------------------------------------------------------------------------------- builder
+def build_mjcf(
+    hand: Any,
+    *,
+    stiffness: np.ndarray | list[float] | None = None,
+    obj: ObjectSpec | None = None,
+    finger_friction: dict[str, tuple[float, float]] | None = None,
+    settings: SimSettings | None = None,
+) -> MjcfModel:
+    """Generate the MJCF string for `hand` (and `obj`, if given) with the given motor stiffness."""
+    s = settings or SimSettings()
+    warnings: list[str] = []
+    na = len(hand.actuators)
+    if stiffness is None:
+        data_k = getattr(getattr(hand, "data", None), "stiffness", None)
+        if data_k is None:
+            warnings.append(
+                f"hand {hand.name!r} states no motor stiffness; using {DEFAULT_STIFFNESS} per motor "
+                "(add hand data stiffness to the profile)"
+            )
+            stiffness = np.full(na, DEFAULT_STIFFNESS)
+        else:
+            stiffness = data_k
+    K = np.asarray(stiffness, dtype=float).reshape(-1)
+    if K.shape != (na,) or np.any(K <= 0) or not np.all(np.isfinite(K)):
+        raise ValueError(f"stiffness must be {na} positive numbers, got {K.tolist()}")
+    torque_limit = getattr(getattr(hand, "data", None), "torque_limit", None)
+
+    couplings = fit_couplings(hand)
+    owner = link_fingers(hand)
+    finger_by_name = {f.name: f for f in hand.fingers}
+    friction: dict[str | None, tuple[float, float]] = {}
+    for f in hand.fingers:
+        mu = getattr(f, "friction", None)
+        gamma = getattr(f, "torsion_friction", None)
+        friction[f.name] = (float(mu) if mu is not None else DEFAULT_FRICTION, float(gamma or 0.0))
+    for name, val in (finger_friction or {}).items():
+        if name in finger_by_name:
+            friction[name] = (float(val[0]), float(val[1]))
+    palm_mu = min((v[0] for v in friction.values()), default=DEFAULT_FRICTION)
+    friction[None] = (palm_mu, 0.0)
+
+    root_body = "palm" if hand.root == "world" else hand.root
+    body_of_link = {link: (root_body if link == hand.root else link) for link in hand.links}
+    children: dict[str, list[Any]] = {}
+    for j in hand.joints:
+        children.setdefault(j.parent, []).append(j)
+
+    assets: list[str] = []
+    lines: list[str] = []
+    geom_count = 0
+
+    def geoms_for(link: str, indent: str) -> list[str]:
+        nonlocal geom_count
+        out: list[str] = []
+        mu, gamma = friction[owner.get(link)]
+        gamma = gamma if gamma > 0 else s.pad_torsion
+        common = (
+            f'contype="{HAND_CONTYPE}" conaffinity="{HAND_CONAFFINITY}" priority="1" '
+            f'condim="{4 if gamma > 0 else 3}" friction="{_f(mu)} {_f(gamma)} 0.0001"'
+        )
+        for k, shape in enumerate(hand.collision.get(link, ())):
+            name = quoteattr(f"{link}/{k}")
+            pose = _pose_attrs(shape.origin)
+            size = np.asarray(getattr(shape, "size", ()) or (), dtype=float)
+            if shape.kind == "box":
+                geom = f'type="box" size="{_vec(size / 2)}"'
+            elif shape.kind == "cylinder":
+                geom = f'type="cylinder" size="{_f(size[0])} {_f(size[1] / 2)}"'
+            elif shape.kind == "sphere":
+                geom = f'type="sphere" size="{_f(size[0])}"'
+            elif shape.kind == "mesh":
+                hv = _hull_vertices(shape.vertices)
+                if hv is None:
+                    warnings.append(f"link {link!r}: collision mesh {k} is degenerate (flat); skipped")
+                    continue
+                assets.append(
+                    f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" '
+                    f'vertex="{_vec(hv)}"/>'
+                )
+                geom = f"type=\"mesh\" mesh={name}"
+            else:
+                warnings.append(f"link {link!r}: unknown collision shape {shape.kind!r}; skipped")
+                continue
+            geom_count += 1
+            out.append(f"{indent}<geom {_join(f'name={name}', geom, pose, common)}/>")
+        return out
+
+    def motor_armature(i: int) -> tuple[float, float]:
+        A = K[i] / s.motor_bandwidth**2
+        return A, 2.0 * s.motor_damping_ratio * math.sqrt(K[i] * A)
+
+    def emit(joint: Any, indent: str) -> None:
+        link = joint.child
+        body = body_of_link[link]
+        battrs = _join(f"name={quoteattr(body)}", _pose_attrs(joint.origin), 'gravcomp="1"')
+        lines.append(f"{indent}<body {battrs}>")
+        inner = indent + "  "
+        if joint.type != "fixed":
+            jtype = "slide" if joint.type == "prismatic" else "hinge"
+            attrs = f'name={quoteattr(joint.name)} type="{jtype}" axis="{_vec(joint.axis)}"'
+            if joint.name in hand.actuator_index:
+                i = hand.actuator_index[joint.name]
+                A, _ = motor_armature(i)
+                if joint.type != "continuous":
+                    attrs += f' range="{_f(joint.lower)} {_f(joint.upper)}"'
+                attrs += f' armature="{_f(A)}"'
+            else:
+                attrs += f' armature="{_f(s.joint_armature)}" limited="false"'
+            lines.append(f"{inner}<joint {attrs}/>")
+        g = geoms_for(link, inner)
+        if not g:
+            lines.append(f'{inner}<inertial pos="0 0 0" mass="0.001" diaginertia="1e-08 1e-08 1e-08"/>')
+        lines.extend(g)
+        for cj in children.get(link, []):
+            emit(cj, inner)
+        lines.append(f"{indent}</body>")
+
+    lines.append(f'    <body name={quoteattr(root_body)}>')
+    root_geoms = geoms_for(hand.root, "      ")
+    lines.extend(root_geoms)
+    if not root_geoms:
+        lines.append('      <inertial pos="0 0 0" mass="0.001" diaginertia="1e-08 1e-08 1e-08"/>')
+    for j in children.get(hand.root, []):
+        emit(j, "      ")
+    lines.append("    </body>")
+    if geom_count == 0:
+        warnings.append(f"hand {hand.name!r} has no collision geometry: nothing can touch the object")
+
+    equality: list[str] = []
+    for c in couplings:
+        attrs = f'joint1={quoteattr(c.joint)}'
+        if c.source is not None:
+            attrs += f" joint2={quoteattr(c.source)}"
+        equality.append(
+            f'    <joint name={quoteattr("couple/" + c.joint)} {attrs} polycoef="{_vec(c.coef)}" '
+            f'solref="{_vec(s.coupling_solref)}"/>'
+        )
+
+    actuators: list[str] = []
+    for i, name in enumerate(hand.actuators):
+        _, kv = motor_armature(i)
+        attrs = (
+            f'name={quoteattr(name)} joint={quoteattr(name)} kp="{_f(K[i])}" kv="{_f(kv)}" '
+            f'ctrlrange="{_f(hand.actuator_lower[i])} {_f(hand.actuator_upper[i])}"'
+        )
+        if torque_limit is not None and np.isfinite(torque_limit[i]) and torque_limit[i] > 0:
+            attrs += f' forcerange="{_f(-torque_limit[i])} {_f(torque_limit[i])}"'
+        actuators.append(f"    <position {attrs}/>")
+
+    object_body = None
+    if obj is not None:
+        object_body = "object"
+        V, F = superquadric_mesh(obj.a, obj.epsilon, s.mesh_rings, 2 * s.mesh_rings)
+        faces = " ".join(str(int(i)) for i in F.ravel())
+        assets.append(f'    <mesh name="object" inertia="convex" vertex="{_vec(V)}" face="{faces}"/>')
+        R = np.asarray(obj.rotation, dtype=float)
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = obj.position
+        oattrs = _join('name="object"', _pose_attrs(T))
+        lines.append(f"    <body {oattrs}>")
+        lines.append('      <freejoint name="object"/>')
+        lines.append(
+            f'      <geom name="object" type="mesh" mesh="object" mass="{_f(obj.mass)}" '
+            f'contype="{OBJECT_CONTYPE}" conaffinity="{OBJECT_CONAFFINITY}" condim="3" '
+            f'friction="{_f(obj.friction)} 0 0.0001" rgba="0.85 0.45 0.2 1"/>'
+        )
+        lines.append("    </body>")
+        if obj.hold:
+            equality.append(f'    <weld name="hold" body1="object" solref="{_vec(s.coupling_solref)}"/>')
+
+    xml = [
+        f"<mujoco model={quoteattr('eegrasp_' + hand.name)}>",
+        "  <!-- generated by eegrasp (eegrasp model / eegrasp simulate); palm frame = world frame -->",
+        '  <compiler angle="radian" autolimits="true" inertiafromgeom="auto"/>',
+        f'  <option timestep="{_f(s.timestep)}" integrator="{s.integrator}" cone="{s.cone}" '
+        f'impratio="{_f(s.impratio)}" gravity="{_vec(s.gravity)}"/>',
+        "  <default>",
+        f'    <geom density="{_f(s.link_density)}" solref="{_vec(s.contact_solref)}" '
+        f'solimp="{_vec(s.contact_solimp)}" rgba="0.7 0.7 0.75 1"/>',
+        "  </default>",
+    ]
+    if assets:
+        xml += ["  <asset>", *assets, "  </asset>"]
+    xml += ["  <worldbody>", '    <light name="top" pos="0 0 1" dir="0 0 -1" directional="true"/>', *lines,
+            "  </worldbody>"]
+    if equality:
+        xml += ["  <equality>", *equality, "  </equality>"]
+    if actuators:
+        xml += ["  <actuator>", *actuators, "  </actuator>"]
+    xml.append("</mujoco>")
+    return MjcfModel(
+        xml="\n".join(xml) + "\n",
+        hand=hand.name,
+        actuators=tuple(hand.actuators),
+        stiffness=tuple(float(k) for k in K),
+        couplings=couplings,
+        link_finger=owner,
+        body_of_link=body_of_link,
+        object_body=object_body,
+        warnings=tuple(warnings),
+    )
+
+
+def compile_model(xml: str) -> Any:
+    """Compile an MJCF string with MuJoCo, turning its error into a ValueError with the message."""
+    import mujoco
+
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        raise ValueError(f"MuJoCo rejected the generated model: {exc}") from exc
