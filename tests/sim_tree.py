@@ -77,10 +77,27 @@ class TreeHand:
     def __post_init__(self) -> None:
         self.links = ("palm", "left_finger", "right_finger")
         self.joints = (
-            Joint("left", "prismatic", "palm", "left_finger", _T((0, 0.05, 0.05)), np.array([0.0, -1.0, 0.0]),
-                  0.0, 0.04),
-            Joint("right", "prismatic", "palm", "right_finger", _T((0, -0.05, 0.05)), np.array([0.0, 1.0, 0.0]),
-                  0.0, 0.04, mimic=Mimic("left")),
+            Joint(
+                "left",
+                "prismatic",
+                "palm",
+                "left_finger",
+                _T((0, 0.05, 0.05)),
+                np.array([0.0, -1.0, 0.0]),
+                0.0,
+                0.04,
+            ),
+            Joint(
+                "right",
+                "prismatic",
+                "palm",
+                "right_finger",
+                _T((0, -0.05, 0.05)),
+                np.array([0.0, 1.0, 0.0]),
+                0.0,
+                0.04,
+                mimic=Mimic("left"),
+            ),
         )
         self.joint_index = {j.name: i for i, j in enumerate(self.joints)}
         self.actuators = ("left",)
@@ -89,10 +106,15 @@ class TreeHand:
         self.actuator_lower = np.array([0.0])
         self.actuator_upper = np.array([0.04])
         finger_box = (Shape("box", np.eye(4), (0.02, 0.01, 0.08)),)
-        self.collision = {"palm": (Shape("box", np.eye(4), (0.08, 0.12, 0.02)),),
-                          "left_finger": finger_box, "right_finger": finger_box}
-        self.fingers = (Finger("left", ("palm", "left_finger"), "left_finger"),
-                        Finger("right", ("palm", "right_finger"), "right_finger"))
+        self.collision = {
+            "palm": (Shape("box", np.eye(4), (0.08, 0.12, 0.02)),),
+            "left_finger": finger_box,
+            "right_finger": finger_box,
+        }
+        self.fingers = (
+            Finger("left", ("palm", "left_finger"), "left_finger"),
+            Finger("right", ("palm", "right_finger"), "right_finger"),
+        )
         self.data = HandData(stiffness=np.array([self.stiffness]), torque_limit=np.array([50.0]))
 
     def mimic_root(self, name: str) -> str | None:

@@ -92,8 +92,13 @@ class MjcfModel:
     def coupling_summary(self) -> list[dict[str, Any]]:
         """JSON-ready list of the couplings with their fit errors."""
         return [
-            {"joint": c.joint, "source": c.source, "kind": c.kind, "polycoef": list(c.coef),
-             "max_fit_error": c.max_error}
+            {
+                "joint": c.joint,
+                "source": c.source,
+                "kind": c.kind,
+                "polycoef": list(c.coef),
+                "max_fit_error": c.max_error,
+            }
             for c in self.couplings
         ]
 
@@ -309,7 +314,7 @@ def build_mjcf(
                     f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" '
                     f'vertex="{_vec(hv)}"/>'
                 )
-                geom = f"type=\"mesh\" mesh={name}"
+                geom = f'type="mesh" mesh={name}'
             else:
                 warnings.append(f"link {link!r}: unknown collision shape {shape.kind!r}; skipped")
                 continue
@@ -347,7 +352,7 @@ def build_mjcf(
             emit(cj, inner)
         lines.append(f"{indent}</body>")
 
-    lines.append(f'    <body name={quoteattr(root_body)}>')
+    lines.append(f"    <body name={quoteattr(root_body)}>")
     root_geoms = geoms_for(hand.root, "      ")
     lines.extend(root_geoms)
     if not root_geoms:
@@ -360,7 +365,7 @@ def build_mjcf(
 
     equality: list[str] = []
     for c in couplings:
-        attrs = f'joint1={quoteattr(c.joint)}'
+        attrs = f"joint1={quoteattr(c.joint)}"
         if c.source is not None:
             attrs += f" joint2={quoteattr(c.source)}"
         equality.append(
@@ -414,8 +419,12 @@ def build_mjcf(
     ]
     if assets:
         xml += ["  <asset>", *assets, "  </asset>"]
-    xml += ["  <worldbody>", '    <light name="top" pos="0 0 1" dir="0 0 -1" directional="true"/>', *lines,
-            "  </worldbody>"]
+    xml += [
+        "  <worldbody>",
+        '    <light name="top" pos="0 0 1" dir="0 0 -1" directional="true"/>',
+        *lines,
+        "  </worldbody>",
+    ]
     if equality:
         xml += ["  <equality>", *equality, "  </equality>"]
     if actuators:

@@ -130,7 +130,9 @@ def run_scenario(
     obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, model.object_body)
     obj_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object")
     hold = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "hold")
-    act_qadr = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators]
+    act_qadr = [
+        int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators
+    ]
 
     # consistent start: motors open, coupled joints on their polynomials
     for i, adr in enumerate(act_qadr):
@@ -170,7 +172,7 @@ def run_scenario(
         ph = PhaseStats(f"disturb {label}", start, start + tl.disturbance)
         ph.force = tuple(disturbance * v for v in axis)
         phases.append(ph)
-    n_steps = int(round(tl.total / dt))
+    n_steps = round(tl.total / dt)
     planned_pos = d.xpos[obj].copy()
     ref_pos, ref_quat = d.xpos[obj].copy(), d.xquat[obj].copy()
     released = False
@@ -237,7 +239,10 @@ def run_scenario(
         progress(1.0)
 
     after = [p for p in phases if p.start >= b_release - 1e-12]
-    ok = [p.max_displacement <= crit.max_displacement and p.max_rotation_deg <= crit.max_rotation_deg for p in after]
+    ok = [
+        p.max_displacement <= crit.max_displacement and p.max_rotation_deg <= crit.max_rotation_deg
+        for p in after
+    ]
     return ScenarioResult(
         phases=phases,
         held=all(ok),

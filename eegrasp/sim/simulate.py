@@ -1,0 +1,156 @@
+"""`eegrasp simulate` and `eegrasp model` as library calls: load, build, run, report."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eegrasp.errors import InputError
+from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf
+from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object_mass
+from eegrasp.sim.report import build_report
+from eegrasp.sim.scenario import Criteria, MotorRefs, Timeline, run_scenario
+
+
+@dataclass(frozen=True)
+class SimulateOptions:
+    """User-facing knobs of `eegrasp simulate` (CLI options map one to one)."""
+
+    timestep: float = 0.002
+    disturbance_fraction: float = 0.25  # disturbance force = this × object weight
+    max_displacement: float = 0.01
+    max_rotation_deg: float = 10.0
+    density: float = 500.0  # kg/m³, used only when neither the plan's mass nor its load is given
+    timeline: Timeline = field(default_factory=Timeline)
+
+
+def resolve_profile(plan: SimPlan, profile: Path | None) -> Path:
+    """The hand profile to simulate with: --profile, else the plan's hand.profile (cwd, then plan folder)."""
+    if profile is not None:
+        return profile
+    if not plan.profile:
+        raise InputError.at(plan.path, "hand.profile", "the plan names no profile", "pass --profile PROFILE")
+    p = Path(plan.profile)
+    for cand in (p, plan.path.parent / p):
+        if cand.is_file():
+            return cand
+    raise InputError.at(
+        plan.path,
+        "hand.profile",
+        f"profile {plan.profile!r} not found (from the working folder or the plan's folder)",
+        "pass --profile PROFILE",
+    )
+
+
+def simulate_plan(
+    plan: SimPlan,
+    hand: Any,
+    profile: str | Path,
+    options: SimulateOptions | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> tuple[dict[str, Any], MjcfModel]:
+    """Build the hand + object model for `plan`, run the scenario and return (report, model)."""
+    opt = options or SimulateOptions()
+    if not (0 < opt.timestep <= 0.01):
+        raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0005 to 0.01 s")
+    if opt.disturbance_fraction < 0 or opt.max_displacement <= 0 or opt.max_rotation_deg <= 0:
+        raise InputError.at(
+            "options", None, "disturbance must be ≥ 0 and the hold bounds > 0", "fix the options"
+        )
+    check_motors(plan, hand, profile)
+    warnings: list[str] = list(getattr(hand, "warnings", ()))
+    mass, mass_source = object_mass(plan, opt.density)
+    g, g_source = gravity_vector(plan)
+    settings = SimSettings(
+        timestep=opt.timestep,
+        gravity=tuple(float(v) for v in g),
+        contact_solref=(max(0.004, 2 * opt.timestep), 1.0),
+        coupling_solref=(max(0.004, 2 * opt.timestep), 1.0),
+    )
+    friction = {c.finger: (c.friction, c.torsion_friction) for c in plan.contacts}
+    finger_names = {f.name for f in hand.fingers}
+    for c in plan.contacts:
+        if c.finger not in finger_names:
+            raise InputError.at(
+                plan.path,
+                "contacts",
+                f"finger {c.finger!r} is not a finger of {profile}",
+                "simulate with the profile the plan was made for (--profile)",
+            )
+    # the plan's torsion coefficient counts only where given; elsewhere the profile's pad value
+    friction = {
+        k: (mu, gamma if gamma > 0 else _finger_torsion(hand, k)) for k, (mu, gamma) in friction.items()
+    }
+    obj = ObjectSpec(
+        name=plan.object_name,
+        a=plan.a,
+        epsilon=plan.epsilon,
+        position=plan.position,
+        rotation=tuple(tuple(float(v) for v in row) for row in plan.rotation),
+        mass=mass,
+        friction=min((c.friction for c in plan.contacts), default=0.5),
+    )
+    model = build_mjcf(hand, obj=obj, finger_friction=friction, settings=settings)
+    warnings.extend(model.warnings)
+    lo = np.asarray(hand.actuator_lower, dtype=float)
+    hi = np.asarray(hand.actuator_upper, dtype=float)
+    refs = MotorRefs(
+        open=np.clip(np.zeros(len(lo)), lo, hi),
+        pregrasp=np.clip(plan.pregrasp, lo, hi),
+        final=np.clip(plan.final, lo, hi),
+    )
+    if np.any(refs.final != plan.final) or np.any(refs.pregrasp != plan.pregrasp):
+        warnings.append("plan motor references outside the motor limits were clamped")
+    timeline = opt.timeline
+    criteria = Criteria(opt.max_displacement, opt.max_rotation_deg)
+    disturbance = opt.disturbance_fraction * mass * float(np.linalg.norm(g))
+    result = run_scenario(
+        model, refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress
+    )
+    report = build_report(
+        plan=plan,
+        model=model,
+        result=result,
+        settings=settings,
+        timeline=timeline,
+        criteria=criteria,
+        disturbance=disturbance,
+        disturbance_fraction=opt.disturbance_fraction,
+        mass=mass,
+        mass_source=mass_source,
+        gravity_source=g_source,
+        warnings=warnings,
+    )
+    report["profile"] = str(profile)
+    return report, model
+
+
+def _finger_torsion(hand: Any, name: str) -> float:
+    """The profile's torsional friction for a finger (0 when unset)."""
+    for f in hand.fingers:
+        if f.name == name:
+            return float(getattr(f, "torsion_friction", 0.0) or 0.0)
+    return 0.0
+
+
+def model_summary(model: MjcfModel, compiled: Any, out: Path) -> dict[str, Any]:
+    """What `eegrasp model` prints: counts, couplings with fit errors, warnings."""
+    return {
+        "mjcf": str(out),
+        "hand": model.hand,
+        "bodies": int(compiled.nbody),
+        "joints": int(compiled.njnt),
+        "geoms": int(compiled.ngeom),
+        "actuators": list(model.actuators),
+        "stiffness": list(model.stiffness),
+        "equalities": int(compiled.neq),
+        "couplings": {
+            "max_fit_error": max((c.max_error for c in model.couplings), default=0.0),
+            "joints": model.coupling_summary(),
+        },
+        "warnings": list(model.warnings),
+    }
