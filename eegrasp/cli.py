@@ -27,6 +27,23 @@ app = typer.Typer(
 )
 
 
+def _version(value: bool) -> None:
+    if value:
+        from eegrasp import __version__
+
+        sys.stdout.write(f"eegrasp {__version__}\n")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Generic grasp planner built on primitive grasping actions."""
+
+
 def fail(message: str, code: int = 2) -> NoReturn:
     """Print one error line on stderr and exit with `code`."""
     sys.stderr.write(f"eegrasp: error: {message}\n")

@@ -1,0 +1,176 @@
+"""`load_hand`: any supported hand description → one validated `Hand`.
+
+Dispatches on the file: a YAML profile (self-contained, or referencing a URDF/xacro), a URDF
+with its SRDF (same stem beside it, in a sibling `srdf/` folder, or `--srdf`), or a xacro file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from eegrasp.errors import InputError
+from eegrasp.hand.build import FingerSpec, HandSpec, RawModel, assemble
+from eegrasp.hand.files import read_text
+from eegrasp.hand.model import Hand
+
+
+def load_yaml_document(path: Path, what: str = "profile") -> Any:
+    """Read a YAML file safely: bounded size, no aliases (no alias bombs), one-line errors."""
+    import yaml
+
+    text = read_text(path, what)
+
+    class NoAliasLoader(yaml.SafeLoader):
+        """SafeLoader that refuses aliases, so a small file cannot expand into a huge document."""
+
+        def compose_node(self, parent: Any, index: Any) -> Any:  # type: ignore[override]
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise yaml.YAMLError(f"YAML aliases (*{event.anchor}) are not supported at line "
+                                     f"{event.start_mark.line + 1}")
+            return super().compose_node(parent, index)
+
+    try:
+        return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        place = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
+        raise InputError.at(path, place, f"YAML syntax error: {exc.problem}", "fix the YAML syntax") from None
+    except yaml.YAMLError as exc:
+        raise InputError.at(path, None, f"YAML error: {exc}", "fix the YAML") from None
+
+
+def _kind(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return "yaml"
+    if suffix == ".xacro" or path.name.endswith(".urdf.xacro"):
+        return "xacro"
+    if suffix == ".urdf":
+        return "urdf"
+    head = read_text(path, "hand file")[:4096].lstrip()
+    if head.startswith("<"):
+        return "xacro" if "xmlns:xacro" in head and "<xacro:" in read_text(path) else "urdf"
+    return "yaml"
+
+
+def _find_srdf(urdf: Path) -> Path | None:
+    stem = urdf.name.split(".")[0]
+    for cand in (urdf.with_name(stem + ".srdf"), urdf.parent.parent / "srdf" / (stem + ".srdf"),
+                 urdf.parent / "srdf" / (stem + ".srdf")):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _urdf_raw(text: str, file: Path, packages: dict[str, Path]) -> RawModel:
+    from eegrasp.hand.urdf import urdf_to_raw
+
+    return urdf_to_raw(text, file, packages)
+
+
+def _with_srdf(raw: RawModel, srdf_path: Path | None, spec: HandSpec, mode: str, source: Path) -> HandSpec:
+    """Apply SRDF passive joints and, when the spec has no fingers, SRDF fingers."""
+    from eegrasp.hand.urdf import parse_srdf, srdf_fingers
+
+    if srdf_path is None:
+        if not spec.fingers:
+            raise InputError.at(source, "fingers", "no SRDF found and no fingers declared",
+                                "put NAME.srdf beside the URDF, pass --srdf, or declare fingers in a profile")
+        return spec
+    srdf = parse_srdf(read_text(srdf_path, "SRDF"), srdf_path)
+    names = {j.name for j in raw.joints}
+    for pj in srdf.passive_joints:
+        if pj not in names:
+            from eegrasp.hand.build import nearest
+
+            raise InputError.at(srdf_path, f"passive_joint {pj!r}", "names an unknown joint", nearest(pj, sorted(names)))
+    for j in raw.joints:
+        if j.name in srdf.passive_joints:
+            j.passive = True
+    raw.sources.append(str(srdf_path))
+    if not spec.fingers:
+        fingers, warnings = srdf_fingers(srdf, raw, mode)
+        spec.fingers = fingers
+        spec.fingers_file = srdf_path
+        spec.warnings.extend(warnings)
+    return spec
+
+
+def load_hand(
+    path: str | Path,
+    srdf: str | Path | None = None,
+    packages: dict[str, Path] | None = None,
+    collision: bool = True,
+    xacro_args: dict[str, str] | None = None,
+) -> Hand:
+    """Load and validate a hand from a YAML profile, a URDF (+SRDF) or a xacro file."""
+    path = Path(path)
+    packages = {k: Path(v) for k, v in (packages or {}).items()}
+    kind = _kind(path)
+    srdf_path = Path(srdf) if srdf is not None else None
+    if srdf_path is not None and not srdf_path.is_file():
+        raise InputError.at(srdf_path, None, "SRDF file not found", "check the --srdf path")
+    if kind == "yaml":
+        from eegrasp.hand.profile import inline_raw, parse_profile, profile_spec
+
+        prof = parse_profile(load_yaml_document(path), path)
+        spec = profile_spec(prof, path)
+        kin = prof.kinematics
+        pk = {k: (path.parent / v) for k, v in kin.packages.items()}
+        pk.update(packages)
+        if kin.links is not None:
+            raw = inline_raw(prof, path)
+            raw.packages = pk
+            if srdf_path is not None or kin.srdf:
+                spec = _with_srdf(raw, srdf_path or path.parent / str(kin.srdf), spec, prof.options.finger_groups,
+                                  path)
+        else:
+            ref = path.parent / str(kin.urdf or kin.xacro)
+            if not ref.is_file():
+                raise InputError.at(path, "kinematics." + ("urdf" if kin.urdf else "xacro"),
+                                    f"referenced file {ref} not found", "give a path relative to the profile")
+            if kin.xacro:
+                from eegrasp.hand.xacro_io import expand_xacro
+
+                args = dict(kin.xacro_args)
+                args.update(xacro_args or {})
+                text = expand_xacro(ref, pk, args)
+            else:
+                text = read_text(ref, "URDF")
+            raw = _urdf_raw(text, ref, pk)
+            raw.name = prof.name
+            raw.sources.insert(0, str(path))
+            for pj in kin.passive_joints:
+                for j in raw.joints:
+                    if j.name == pj:
+                        j.passive = True
+            srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else _find_srdf(ref))
+            if srdf_file is not None and not Path(srdf_file).is_file():
+                raise InputError.at(path, "kinematics.srdf", f"SRDF {srdf_file} not found", "fix the path")
+            spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)
+        _apply_finger_defaults(spec, prof.defaults.friction, prof.defaults.torsion_friction,
+                               prof.defaults.force_limit)
+        return assemble(raw, spec, load_collision=collision)
+    if kind == "xacro":
+        from eegrasp.hand.xacro_io import expand_xacro
+
+        text = expand_xacro(path, packages, xacro_args)
+    else:
+        text = read_text(path, "URDF")
+    raw = _urdf_raw(text, path, packages)
+    spec = HandSpec(fingers=[], fingers_file=None, source=str(path))
+    spec = _with_srdf(raw, srdf_path or _find_srdf(path), spec, "end_effector", path)
+    return assemble(raw, spec, load_collision=collision)
+
+
+def _apply_finger_defaults(spec: HandSpec, friction: float | None, torsion: float | None,
+                           force_limit: float | None) -> None:
+    for i, f in enumerate(spec.fingers):
+        spec.fingers[i] = FingerSpec(
+            name=f.name, tip=f.tip, place=f.place, contact_link=f.contact_link, contact_offset=f.contact_offset,
+            links=f.links, friction=f.friction if f.friction is not None else friction,
+            torsion_friction=f.torsion_friction if f.torsion_friction is not None else torsion,
+            force_limit=f.force_limit if f.force_limit is not None else force_limit,
+        )

@@ -1,0 +1,415 @@
+"""The validated `Hand`: kinematic tree, couplings, fingers, collision shapes and hand data.
+
+Every reader (YAML profile, URDF+SRDF, xacro) produces this one value; nothing downstream knows
+the file format. Kinematics are batched numpy: configurations on the first axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from eegrasp.hand.expr import Expression
+
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+
+
+@dataclass(frozen=True, eq=False)
+class Mimic:
+    """A coupling `q = multiplier·q_src + offset`, or a muParser `expression` in `x = q_src`."""
+
+    joint: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+    expression: Expression | None = None
+
+    @property
+    def nonlinear(self) -> bool:
+        """True for an `nlFunPos` expression coupling."""
+        return self.expression is not None
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """One joint of the tree; `origin` is the parent→joint transform, `axis` a unit vector."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+    lower: float
+    upper: float
+    velocity: float | None = None
+    effort: float | None = None
+    mimic: Mimic | None = None
+    passive: bool = False
+    rest: float = 0.0
+
+    @property
+    def actuated(self) -> bool:
+        """Moved by its own actuator: not fixed, not a mimic, not passive."""
+        return self.type != "fixed" and self.mimic is None and not self.passive
+
+    @property
+    def continuous(self) -> bool:
+        """URDF continuous, or a revolute joint whose range spans a full turn."""
+        return self.type == "continuous" or (
+            self.type == "revolute" and self.upper - self.lower >= 2 * math.pi - 1e-12
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Shape:
+    """A collision solid in its link's frame: box (full extents), cylinder (radius, length
+    along z), sphere (radius) or mesh (vertices already scaled, faces wound outward)."""
+
+    kind: str
+    origin: np.ndarray
+    size: tuple[float, ...] = ()
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
+    source: str | None = None
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Finger:
+    """A finger: its collision tip link, its planning contact point and its hand data."""
+
+    name: str
+    tip: str
+    contact_link: str
+    contact_offset: np.ndarray
+    links: tuple[str, ...]
+    joint_ids: tuple[int, ...] = ()
+    actuator_ids: tuple[int, ...] = ()
+    friction: float | None = None
+    torsion_friction: float | None = None
+    force_limit: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class HandData:
+    """Per-actuator planning data (arrays in actuator order, or None when not given)."""
+
+    stiffness: np.ndarray | None = None
+    torque_limit: np.ndarray | None = None
+    torque_peak: np.ndarray | None = None
+    max_current_ma: np.ndarray | None = None
+    motor_constants: dict[str, float] = field(default_factory=dict)
+
+
+def rpy_matrix(rpy: Any) -> np.ndarray:
+    """URDF roll-pitch-yaw (fixed axes x, y, z) to a rotation matrix: Rz(yaw)·Ry(pitch)·Rx(roll)."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def make_transform(xyz: Any = (0.0, 0.0, 0.0), rpy: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """A 4×4 homogeneous transform from a URDF-style origin."""
+    T = np.eye(4)
+    T[:3, :3] = rpy_matrix(rpy)
+    T[:3, 3] = [float(v) for v in xyz]
+    return T
+
+
+@dataclass(frozen=True, eq=False)
+class Hand:
+    """A validated end-effector. Build it with `eegrasp.hand.load_hand` or `build.assemble`."""
+
+    name: str
+    root: str
+    links: tuple[str, ...]
+    joints: tuple[Joint, ...]
+    actuators: tuple[str, ...]
+    fingers: tuple[Finger, ...]
+    collision: dict[str, tuple[Shape, ...]]
+    data: HandData
+    opposing_finger: str | None = None
+    options: dict[str, Any] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+    source: str | None = None
+    sources: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        link_index = {n: i for i, n in enumerate(self.links)}
+        joint_index = {j.name: i for i, j in enumerate(self.joints)}
+        act_index = {n: i for i, n in enumerate(self.actuators)}
+        nj = len(self.joints)
+        parent_joint = [-1] * len(self.links)
+        for i, j in enumerate(self.joints):
+            parent_joint[link_index[j.child]] = i
+        # mimic evaluation order (sources first); the builder already rejected cycles
+        order: list[int] = []
+        seen: set[int] = set()
+
+        def visit(i: int) -> None:
+            if i in seen:
+                return
+            m = self.joints[i].mimic
+            if m is not None and not self.joints[i].passive:
+                visit(joint_index[m.joint])
+            seen.add(i)
+            order.append(i)
+
+        for i in range(nj):
+            visit(i)
+        kin = {
+            "link_index": link_index,
+            "joint_index": joint_index,
+            "actuator_index": act_index,
+            "parent_joint": tuple(parent_joint),
+            "parent_link": np.array([link_index[j.parent] for j in self.joints], dtype=int),
+            "child_link": np.array([link_index[j.child] for j in self.joints], dtype=int),
+            "origins": np.stack([j.origin for j in self.joints]) if nj else np.zeros((0, 4, 4)),
+            "axes": np.stack([j.axis for j in self.joints]) if nj else np.zeros((0, 3)),
+            "coupling_order": tuple(order),
+            "act_joint": np.array([joint_index[a] for a in self.actuators], dtype=int),
+        }
+        object.__setattr__(self, "_kin", kin)
+
+    # ------------------------------------------------------------------ indices and lookups
+    @property
+    def link_index(self) -> dict[str, int]:
+        """Link name → index into `links` and into FK outputs."""
+        return self._kin["link_index"]  # type: ignore[attr-defined]
+
+    @property
+    def joint_index(self) -> dict[str, int]:
+        """Joint name → index into `joints` and into joint-position vectors."""
+        return self._kin["joint_index"]  # type: ignore[attr-defined]
+
+    @property
+    def actuator_index(self) -> dict[str, int]:
+        """Actuator name → column in actuator vectors."""
+        return self._kin["actuator_index"]  # type: ignore[attr-defined]
+
+    @property
+    def n_actuators(self) -> int:
+        """Number of actuated joints (motors)."""
+        return len(self.actuators)
+
+    def joint(self, name: str) -> Joint:
+        """The joint called `name`."""
+        return self.joints[self.joint_index[name]]
+
+    def finger(self, name: str) -> Finger:
+        """The finger called `name` (KeyError if absent)."""
+        for f in self.fingers:
+            if f.name == name:
+                return f
+        raise KeyError(name)
+
+    @property
+    def actuator_lower(self) -> np.ndarray:
+        """Lower actuator limits (continuous joints: −π)."""
+        return np.array([self._limits(self.joint(a))[0] for a in self.actuators])
+
+    @property
+    def actuator_upper(self) -> np.ndarray:
+        """Upper actuator limits (continuous joints: +π)."""
+        return np.array([self._limits(self.joint(a))[1] for a in self.actuators])
+
+    @staticmethod
+    def _limits(j: Joint) -> tuple[float, float]:
+        if j.type == "continuous" or not (math.isfinite(j.lower) and math.isfinite(j.upper)):
+            return (-math.pi, math.pi)
+        return (j.lower, j.upper)
+
+    @property
+    def actuator_rest(self) -> np.ndarray:
+        """Rest position of each actuator (0 clamped into its limits unless overridden)."""
+        return np.array([self.joint(a).rest for a in self.actuators])
+
+    def parent_joint_of(self, link: str) -> Joint | None:
+        """The joint whose child is `link` (None for the root)."""
+        i = self._kin["parent_joint"][self.link_index[link]]  # type: ignore[attr-defined]
+        return None if i < 0 else self.joints[i]
+
+    def child_joints(self, link: str) -> tuple[Joint, ...]:
+        """Joints whose parent is `link`."""
+        return tuple(j for j in self.joints if j.parent == link)
+
+    def path_joints(self, link: str) -> tuple[int, ...]:
+        """Indices of the joints from the root down to `link`, root first."""
+        out: list[int] = []
+        pj = self._kin["parent_joint"]  # type: ignore[attr-defined]
+        i = pj[self.link_index[link]]
+        while i >= 0:
+            out.append(i)
+            i = pj[self.link_index[self.joints[i].parent]]
+        return tuple(reversed(out))
+
+    def subtree_links(self, link: str) -> tuple[str, ...]:
+        """`link` and every link below it."""
+        out = [link]
+        k = 0
+        while k < len(out):
+            out.extend(j.child for j in self.joints if j.parent == out[k])
+            k += 1
+        return tuple(out)
+
+    def mimic_root(self, joint_name: str) -> str | None:
+        """The actuated joint a joint finally follows (itself if actuated; None if fixed/passive)."""
+        j = self.joint(joint_name)
+        seen = 0
+        while True:
+            if j.passive or j.type == "fixed":
+                return None
+            if j.mimic is None:
+                return j.name
+            j = self.joint(j.mimic.joint)
+            seen += 1
+            if seen > len(self.joints):  # pragma: no cover - builder rejects cycles
+                raise ValueError("mimic cycle")
+
+    # ------------------------------------------------------------------------- couplings
+    def _as_batch(self, qa: Any) -> np.ndarray:
+        q = np.asarray(qa, dtype=float)
+        if q.ndim == 1:
+            q = q[None, :]
+        if q.shape[-1] != self.n_actuators:
+            raise ValueError(f"expected {self.n_actuators} actuator values, got {q.shape[-1]}")
+        return q
+
+    def _couple(self, qa: Any, with_derivative: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        qa = self._as_batch(qa)
+        n = qa.shape[0]
+        nj = len(self.joints)
+        q = np.zeros((n, nj))
+        T = np.zeros((n, nj, self.n_actuators)) if with_derivative else None
+        clamp_linear = bool(self.options.get("clamp_linear_mimics", False))
+        act = self.actuator_index
+        for i in self._kin["coupling_order"]:  # type: ignore[attr-defined]
+            j = self.joints[i]
+            if j.type == "fixed":
+                continue
+            if j.passive:
+                q[:, i] = j.rest
+                continue
+            if j.mimic is None:
+                a = act[j.name]
+                q[:, i] = qa[:, a]
+                if T is not None:
+                    T[:, i, a] = 1.0
+                continue
+            src = self.joint_index[j.mimic.joint]
+            x = q[:, src]
+            if j.mimic.expression is not None:
+                v, d = j.mimic.expression.value_and_derivative(x)
+                clamp = True
+            else:
+                v = j.mimic.multiplier * x + j.mimic.offset
+                d = np.full_like(x, j.mimic.multiplier)
+                clamp = clamp_linear
+            if clamp:
+                lo, hi = self._limits(j)
+                inside = (v >= lo) & (v <= hi)
+                v = np.clip(v, lo, hi)
+                d = np.where(inside, d, 0.0)
+            q[:, i] = v
+            if T is not None:
+                T[:, i, :] = d[:, None] * T[:, src, :]
+        return q, T
+
+    def joint_positions(self, qa: Any) -> np.ndarray:
+        """Actuator vectors (N, na) → all joint positions (N, nj): couplings resolved, clamped."""
+        return self._couple(qa, with_derivative=False)[0]
+
+    def transmission(self, qa: Any) -> np.ndarray:
+        """T = ∂q_joints/∂q_actuators (N, nj, na), exact through every coupling (0 where clamped)."""
+        T = self._couple(qa, with_derivative=True)[1]
+        assert T is not None
+        return T
+
+    # ------------------------------------------------------------------------ kinematics
+    def fk_joints(self, q: Any) -> np.ndarray:
+        """Joint positions (N, nj) → link poses in the root frame (N, n_links, 4, 4)."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            q = q[None, :]
+        n = q.shape[0]
+        kin = self._kin  # type: ignore[attr-defined]
+        out = np.empty((n, len(self.links), 4, 4))
+        out[:, 0] = np.eye(4)
+        origins, axes = kin["origins"], kin["axes"]
+        for i, j in enumerate(self.joints):
+            parent = out[:, kin["parent_link"][i]]
+            base = parent @ origins[i]
+            if j.type == "fixed":
+                out[:, kin["child_link"][i]] = base
+                continue
+            M = np.zeros((n, 4, 4))
+            M[:, 3, 3] = 1.0
+            if j.type == "prismatic":
+                M[:, 0, 0] = M[:, 1, 1] = M[:, 2, 2] = 1.0
+                M[:, :3, 3] = q[:, i, None] * axes[i]
+            else:
+                M[:, :3, :3] = _rotations(axes[i], q[:, i])
+            out[:, kin["child_link"][i]] = base @ M
+        return out
+
+    def fk(self, qa: Any) -> np.ndarray:
+        """Actuator vectors (N, na) → link poses in the root frame (N, n_links, 4, 4)."""
+        return self.fk_joints(self.joint_positions(qa))
+
+    def joint_point_jacobian(self, q: Any, link: str, point: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Geometric Jacobian (N, 3, nj) of a point fixed in `link` w.r.t. every joint position."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 1:
+            q = q[None, :]
+        poses = self.fk_joints(q)
+        return self._point_jac(poses, link, point)[1]
+
+    def _point_jac(self, poses: np.ndarray, link: str, point: Any) -> tuple[np.ndarray, np.ndarray]:
+        kin = self._kin  # type: ignore[attr-defined]
+        n = poses.shape[0]
+        T_link = poses[:, self.link_index[link]]
+        p = T_link[:, :3, :3] @ np.asarray(point, dtype=float) + T_link[:, :3, 3]
+        J = np.zeros((n, 3, len(self.joints)))
+        for i in self.path_joints(link):
+            j = self.joints[i]
+            if j.type == "fixed":
+                continue
+            Tc = poses[:, kin["child_link"][i]]
+            axis_w = Tc[:, :3, :3] @ kin["axes"][i]
+            if j.type == "prismatic":
+                J[:, :, i] = axis_w
+            else:
+                J[:, :, i] = np.cross(axis_w, p - Tc[:, :3, 3])
+        return p, J
+
+    def point_jacobian(self, qa: Any, link: str, point: Any = (0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """Position (N, 3) and Jacobian (N, 3, na) of a point fixed in `link` w.r.t. the actuators."""
+        q, T = self._couple(qa, with_derivative=True)
+        assert T is not None
+        p, Jq = self._point_jac(self.fk_joints(q), link, point)
+        return p, Jq @ T
+
+    def contact_points(self, qa: Any, finger: str | Finger) -> np.ndarray:
+        """The finger's planning point (tip frame + offset) in the root frame, (N, 3)."""
+        f = finger if isinstance(finger, Finger) else self.finger(finger)
+        poses = self.fk(qa)[:, self.link_index[f.contact_link]]
+        return poses[:, :3, :3] @ f.contact_offset + poses[:, :3, 3]
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Batched Rodrigues rotation about a fixed unit axis: (N,) angles → (N, 3, 3)."""
+    x, y, z = axis
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    K2 = K @ K
+    s = np.sin(angles)[:, None, None]
+    c = (1.0 - np.cos(angles))[:, None, None]
+    return np.eye(3) + s * K + c * K2

@@ -1,0 +1,283 @@
+"""URDF and SRDF readers: XML text → `RawModel` and SRDF groups → `FingerSpec`s.
+
+lxml parses with entity expansion and network access off (no billion-laughs, no XXE). Mimic
+`nlFunPos` attributes are read straight from the XML (yourdfpy drops them). Fingers come from
+SRDF groups by the rules of primitives.md §1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from eegrasp.errors import InputError
+from eegrasp.hand.build import FingerSpec, RawJoint, RawLink, RawModel, RawShape, nearest
+
+
+def parse_xml(text: str, file: object, what: str):  # -> lxml.etree._Element
+    """Parse XML safely (no entities, no network, bounded) or raise a one-line InputError."""
+    from lxml import etree
+
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=False, remove_comments=True,
+                             remove_pis=True, load_dtd=False)
+    try:
+        root = etree.fromstring(text.encode("utf-8"), parser=parser)
+    except etree.XMLSyntaxError as exc:
+        line = getattr(exc, "lineno", None)
+        raise InputError.at(file, f"line {line}" if line else None, f"{what} is not well-formed XML: {exc.msg}",
+                            "fix the XML syntax") from None
+    if root is None:
+        raise InputError.at(file, None, f"{what} is empty", "write the robot description")
+    return root
+
+
+def _floats(text: str | None, n: int, file: object, place: str, what: str, default: tuple[float, ...]):
+    if text is None:
+        return default
+    parts = text.split()
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InputError.at(file, place, f"{what} {text!r} is not {n} numbers", f"write {n} numbers") from None
+    if len(vals) != n:
+        raise InputError.at(file, place, f"{what} {text!r} has {len(vals)} values, expected {n}", f"write {n} numbers")
+    if not all(math.isfinite(v) for v in vals):
+        raise InputError.at(file, place, f"{what} {text!r} is not finite", "use finite numbers")
+    return vals
+
+
+def _float(el, attr: str, file: object, place: str) -> float | None:
+    v = el.get(attr)
+    if v is None:
+        return None
+    try:
+        out = float(v)
+    except ValueError:
+        raise InputError.at(file, f"{place}.{attr}", f"{attr}={v!r} is not a number", "write a number") from None
+    if not math.isfinite(out):
+        raise InputError.at(file, f"{place}.{attr}", f"{attr}={v!r} is not finite", f"give a finite {attr}")
+    return out
+
+
+def _origin(el, file: object, place: str):
+    o = el.find("origin")
+    if o is None:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    return (_floats(o.get("xyz"), 3, file, place, "origin xyz", (0.0, 0.0, 0.0)),
+            _floats(o.get("rpy"), 3, file, place, "origin rpy", (0.0, 0.0, 0.0)))
+
+
+def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path | None = None) -> RawModel:
+    """Read URDF text into a `RawModel` (collision elements only; visuals ignored)."""
+    root = parse_xml(text, file, "URDF")
+    if root.tag != "robot":
+        raise InputError.at(file, f"<{root.tag}>", "the root element is not <robot>", "give a URDF file")
+    links: list[RawLink] = []
+    for el in root.findall("link"):
+        name = el.get("name")
+        if not name:
+            raise InputError.at(file, "<link>", "a link has no name", "add name=…")
+        place = f"link {name!r}"
+        shapes = []
+        for k, c in enumerate(el.findall("collision")):
+            sp = f"{place} collision[{k}]"
+            xyz, rpy = _origin(c, file, sp)
+            g = c.find("geometry")
+            if g is None or len(g) == 0:
+                raise InputError.at(file, sp, "collision element without geometry", "add <geometry>")
+            geo = g[0]
+            tag = geo.tag
+            if tag == "box":
+                size = _floats(geo.get("size"), 3, file, sp, "box size", ())
+                shapes.append(RawShape("box", sp, xyz, rpy, size=size))
+            elif tag == "cylinder":
+                r, ln = _float(geo, "radius", file, sp), _float(geo, "length", file, sp)
+                if r is None or ln is None:
+                    raise InputError.at(file, sp, "cylinder needs radius and length", "add both attributes")
+                shapes.append(RawShape("cylinder", sp, xyz, rpy, size=(r, ln)))
+            elif tag == "sphere":
+                r = _float(geo, "radius", file, sp)
+                if r is None:
+                    raise InputError.at(file, sp, "sphere needs a radius", "add radius=…")
+                shapes.append(RawShape("sphere", sp, xyz, rpy, size=(r,)))
+            elif tag == "mesh":
+                uri = geo.get("filename")
+                if not uri:
+                    raise InputError.at(file, sp, "mesh without filename", "add filename=…")
+                scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
+                shapes.append(RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale))  # type: ignore[arg-type]
+            else:
+                raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere or mesh")
+        links.append(RawLink(name, place, shapes))
+    joints: list[RawJoint] = []
+    for el in root.findall("joint"):
+        name = el.get("name")
+        if not name:
+            raise InputError.at(file, "<joint>", "a joint has no name", "add name=…")
+        place = f"joint {name!r}"
+        jtype = el.get("type") or ""
+        p, c = el.find("parent"), el.find("child")
+        if p is None or c is None or not p.get("link") or not c.get("link"):
+            raise InputError.at(file, place, "joint needs <parent link=…> and <child link=…>", "add both")
+        xyz, rpy = _origin(el, file, place)
+        ax = el.find("axis")
+        axis = _floats(ax.get("xyz") if ax is not None else None, 3, file, place, "axis", (1.0, 0.0, 0.0))
+        lim = el.find("limit")
+        lower = upper = vel = eff = None
+        if lim is not None:
+            lower = _float(lim, "lower", file, place)
+            upper = _float(lim, "upper", file, place)
+            vel = _float(lim, "velocity", file, place)
+            eff = _float(lim, "effort", file, place)
+            if jtype in ("revolute", "prismatic"):
+                lower = 0.0 if lower is None else lower  # URDF default
+                upper = 0.0 if upper is None else upper
+        mim = el.find("mimic")
+        mj = mult = off = expr = None
+        if mim is not None:
+            mj = mim.get("joint")
+            if not mj:
+                raise InputError.at(file, f"{place}.mimic", "mimic without joint=…", "name the source joint")
+            mult = _float(mim, "multiplier", file, f"{place}.mimic")
+            off = _float(mim, "offset", file, f"{place}.mimic")
+            expr = mim.get("nlFunPos")
+        joints.append(RawJoint(name=name, type=jtype, parent=p.get("link"), child=c.get("link"), place=place,
+                               xyz=xyz, rpy=rpy, axis=axis, lower=lower, upper=upper, velocity=vel, effort=eff,
+                               mimic_joint=mj, multiplier=1.0 if mult is None else mult,
+                               offset=0.0 if off is None else off, expression=expr))
+    if not links:
+        raise InputError.at(file, "<robot>", "the URDF has no links", "describe the hand's links")
+    return RawModel(name=root.get("name") or Path(file).stem, file=Path(file), links=links, joints=joints,
+                    base_dir=base_dir or Path(file).parent, packages=packages, sources=[str(file)])
+
+
+@dataclass
+class SrdfGroup:
+    """An SRDF group: its direct links, joints, chains and subgroups."""
+
+    name: str
+    links: list[str] = field(default_factory=list)
+    joints: list[str] = field(default_factory=list)
+    chains: list[tuple[str, str]] = field(default_factory=list)
+    subgroups: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Srdf:
+    """The parts of an SRDF eegrasp uses."""
+
+    file: Path
+    groups: dict[str, SrdfGroup]
+    end_effectors: list[tuple[str, str, str | None]]
+    passive_joints: list[str]
+
+
+def parse_srdf(text: str, file: Path) -> Srdf:
+    """Read SRDF text: groups (links, joints, chains, subgroups), end effectors, passive joints."""
+    root = parse_xml(text, file, "SRDF")
+    groups: dict[str, SrdfGroup] = {}
+    for g in root.findall("group"):
+        name = g.get("name")
+        if not name:
+            raise InputError.at(file, "<group>", "a group has no name", "add name=…")
+        grp = SrdfGroup(name)
+        for child in g:
+            if child.tag == "link":
+                grp.links.append(child.get("name") or "")
+            elif child.tag == "joint":
+                grp.joints.append(child.get("name") or "")
+            elif child.tag == "chain":
+                grp.chains.append((child.get("base_link") or "", child.get("tip_link") or ""))
+            elif child.tag == "group":
+                grp.subgroups.append(child.get("name") or "")
+        groups[name] = grp
+    ees = [(e.get("name") or "", e.get("group") or "", e.get("parent_link")) for e in root.findall("end_effector")]
+    passive = [p.get("name") or "" for p in root.findall("passive_joint")]
+    return Srdf(file=Path(file), groups=groups, end_effectors=ees, passive_joints=passive)
+
+
+def srdf_fingers(srdf: Srdf, raw: RawModel, mode: str = "end_effector") -> tuple[list[FingerSpec], list[str]]:
+    """Fingers from SRDF groups (primitives.md §1); returns (fingers, warnings)."""
+    file = srdf.file
+    link_names = {ln.name for ln in raw.links}
+    joint_by_name = {j.name: j for j in raw.joints}
+    parent_joint = {j.child: j for j in raw.joints}
+    child_count: dict[str, int] = {}
+    for j in raw.joints:
+        child_count[j.parent] = child_count.get(j.parent, 0) + 1
+    has_collision = {ln.name: bool(ln.shapes) for ln in raw.links}
+
+    def group_links(g: SrdfGroup) -> list[str]:
+        out: list[str] = []
+        for ln in g.links:
+            if ln not in link_names:
+                raise InputError.at(file, f"group {g.name!r}", f"group names unknown link {ln!r}",
+                                    nearest(ln, sorted(link_names)))
+            out.append(ln)
+        for jn in g.joints:
+            if jn not in joint_by_name:
+                raise InputError.at(file, f"group {g.name!r}", f"group names unknown joint {jn!r}",
+                                    nearest(jn, sorted(joint_by_name)))
+            out.append(joint_by_name[jn].child)
+        for base, tip in g.chains:
+            for ln in (base, tip):
+                if ln not in link_names:
+                    raise InputError.at(file, f"group {g.name!r} chain", f"chain names unknown link {ln!r}",
+                                        nearest(ln, sorted(link_names)))
+            chain: list[str] = []
+            cur = tip
+            while cur != base:
+                if cur not in parent_joint:
+                    raise InputError.at(file, f"group {g.name!r} chain", f"{base!r} is not an ancestor of {tip!r}",
+                                        "give a base_link above the tip_link")
+                chain.append(cur)
+                cur = parent_joint[cur].parent
+            out.extend(reversed(chain))
+        return out
+
+    for g in srdf.groups.values():
+        for sg in g.subgroups:
+            if sg not in srdf.groups:
+                raise InputError.at(file, f"group {g.name!r}", f"subgroup {sg!r} is not defined",
+                                    nearest(sg, sorted(srdf.groups)))
+        group_links(g)  # validates every name even for groups that are not fingers
+
+    ee_candidates: list[str] | None = None
+    for _name, grp, _parent in srdf.end_effectors:
+        if grp in srdf.groups and srdf.groups[grp].subgroups:
+            ee_candidates = list(srdf.groups[grp].subgroups)
+            break
+    all_candidates = list(srdf.groups)
+
+    def is_finger(name: str) -> bool:
+        g = srdf.groups[name]
+        if g.subgroups:
+            return False
+        links = group_links(g)
+        if not links or any(child_count.get(ln, 0) > 1 for ln in links):
+            return False
+        return any(has_collision.get(ln, False) for ln in links)
+
+    warnings: list[str] = []
+    chosen = all_candidates if (mode == "all" or ee_candidates is None) else ee_candidates
+    fingers_names = [n for n in chosen if is_finger(n)]
+    if ee_candidates is not None:
+        other = [n for n in all_candidates if is_finger(n)]
+        if set(other) != set([n for n in ee_candidates if is_finger(n)]):
+            extra = sorted(set(other) ^ {n for n in ee_candidates if is_finger(n)})
+            warnings.append(f"SRDF finger rules disagree (end_effector group vs all groups) on {extra}; "
+                            f"using {'all groups' if mode == 'all' else 'the end_effector group'}")
+    def depth(ln: str) -> int:
+        d = 0
+        while ln in parent_joint:
+            ln = parent_joint[ln].parent
+            d += 1
+        return d
+
+    specs = []
+    for n in fingers_names:
+        links = sorted(dict.fromkeys(group_links(srdf.groups[n])), key=depth)
+        tip = [ln for ln in links if has_collision.get(ln)][-1]
+        specs.append(FingerSpec(name=n, tip=tip, place=f"group {n!r}", contact_link=links[-1], links=tuple(links)))
+    return specs, warnings
