@@ -67,7 +67,7 @@ class DeviceResetError(EegraspError):
     exit_code = 7
 
 
-class Interrupted(EegraspError):
+class Interrupted(EegraspError):  # noqa: N818 - the name users read
     """The user interrupted the run with Ctrl-C (exit 130)."""
 
     exit_code = 130

@@ -172,7 +172,8 @@ def _build_joints(raw: RawModel, warnings: list[str]) -> tuple[list[str], list[R
     roots = [n for n in link_names if n not in parent_of]
     if raw.root is not None:
         if raw.root not in link_names:
-            raise InputError.at(f, "root", f"root link {raw.root!r} is not declared", nearest(raw.root, list(link_names)))
+            raise InputError.at(f, "root", f"root link {raw.root!r} is not declared",
+                                nearest(raw.root, list(link_names)))
         if raw.root in parent_of:
             raise InputError.at(f, "root", f"root link {raw.root!r} has a parent joint {parent_of[raw.root].name!r}",
                                 "name the top link of the tree as root")

@@ -32,7 +32,7 @@ def load_yaml_document(path: Path, what: str = "profile") -> Any:
             return super().compose_node(parent, index)
 
     try:
-        return yaml.load(text, Loader=NoAliasLoader)  # noqa: S506 - SafeLoader subclass
+        return yaml.load(text, Loader=NoAliasLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         place = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
@@ -85,7 +85,8 @@ def _with_srdf(raw: RawModel, srdf_path: Path | None, spec: HandSpec, mode: str,
         if pj not in names:
             from eegrasp.hand.build import nearest
 
-            raise InputError.at(srdf_path, f"passive_joint {pj!r}", "names an unknown joint", nearest(pj, sorted(names)))
+            raise InputError.at(srdf_path, f"passive_joint {pj!r}", "names an unknown joint",
+                                nearest(pj, sorted(names)))
     for j in raw.joints:
         if j.name in srdf.passive_joints:
             j.passive = True

@@ -102,7 +102,8 @@ def render_summary(s: dict[str, Any]) -> str:
         lines.append(f"  {m['joint']:<34} <- {m['root']}{chain}: {rel}")
     lines += ["", "passive joints: " + (", ".join(s["passive_joints"]) or "none")]
     hd = s["hand_data"]
-    lines.append("hand data: " + ", ".join(f"{k} {'yes' if v else 'no'}" for k, v in hd.items() if k != "motor_constants"))
+    flags = (f"{k} {'yes' if v else 'no'}" for k, v in hd.items() if k != "motor_constants")
+    lines.append("hand data: " + ", ".join(flags))
     if s["opposing_finger"]:
         lines.append(f"opposing finger: {s['opposing_finger']}")
     for w in s["warnings"]:
