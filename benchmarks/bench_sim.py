@@ -1,0 +1,97 @@
+"""Wall time of `eegrasp simulate` (2 s of simulated time) on this machine, per step size.
+
+Usage: PYTHONPATH=. python benchmarks/bench_sim.py [PLAN --profile PROFILE ...]
+Without arguments: the test gripper plan, and HERI II (shipped profile, and the reference URDF with
+its STL hulls when ../shared is present) closing on the paper's object 01 with fixed references.
+Prints one line per case: step size, steps, wall time of the stepping loop, compile time.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from eegrasp.hand import load_hand  # noqa: E402
+from eegrasp.sim.mjcf import ObjectSpec, SimSettings, build_mjcf  # noqa: E402
+from eegrasp.sim.plan_input import read_plan  # noqa: E402
+from eegrasp.sim.scenario import MotorRefs, run_scenario  # noqa: E402
+from eegrasp.sim.simulate import SimulateOptions, simulate_plan  # noqa: E402
+
+SHARED = Path(os.environ.get("EEGRASP_SHARED", REPO.parent / "shared"))
+REPEAT = 5
+
+
+def bench_plan(plan_path: Path, profile: Path, dt: float) -> tuple[float, float, int, bool]:
+    """Median wall time of simulate_plan over REPEAT runs."""
+    plan = read_plan(plan_path)
+    hand = load_hand(profile)
+    walls, comps = [], []
+    for _ in range(REPEAT):
+        rep, _ = simulate_plan(plan, hand, profile, SimulateOptions(timestep=dt))
+        walls.append(rep["simulation"]["wall_time_s"])
+        comps.append(rep["simulation"]["compile_time_s"])
+    return statistics.median(walls), statistics.median(comps), rep["simulation"]["steps"], rep["held"]
+
+
+def bench_heri(hand, dt: float) -> tuple[float, float, int, bool]:
+    """HERI II on object 01 (paper pose, ZYZ 90/−90/0), motors to 0.5/0.5/0.5/0.8 rad."""
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_euler("ZYZ", [90, -90, 0], degrees=True).as_matrix()
+    obj = ObjectSpec(
+        "object01",
+        (0.0325, 0.0375, 0.027),
+        (1.0, 0.2),
+        (0.01, 0.0, 0.22),
+        tuple(tuple(r) for r in R),
+        mass=0.1,
+        friction=0.5,
+    )
+    settings = SimSettings(timestep=dt, contact_solref=(max(0.004, 2 * dt), 1.0))
+    model = build_mjcf(hand, obj=obj, stiffness=[1.981511] * 4, settings=settings)
+    final = np.array([0.5, 0.5, 0.5, 0.8])
+    walls, comps = [], []
+    for _ in range(REPEAT):
+        r = run_scenario(model, MotorRefs(np.zeros(4), 0.5 * final, final), disturbance=0.25 * 0.981)
+        walls.append(r.wall_time)
+        comps.append(r.compile_time)
+    return statistics.median(walls), statistics.median(comps), r.steps, r.held
+
+
+def main() -> None:
+    """Run the cases and print the figures."""
+    cases = []
+    args = sys.argv[1:]
+    if args:
+        plan, profile = Path(args[0]), Path(args[args.index("--profile") + 1])
+        cases.append((f"{plan.name}", lambda dt: bench_plan(plan, profile, dt)))
+    else:
+        data = REPO / "tests" / "data" / "sim"
+        cases.append(
+            ("gripper box plan", lambda dt: bench_plan(data / "gripper_box.plan.json", data / "gripper.yaml", dt))
+        )
+        heri = load_hand(REPO / "profiles" / "heri_ii.yaml")
+        cases.append(("HERI II profile, object 01", lambda dt: bench_heri(heri, dt)))
+        urdf = SHARED / "reference" / "rosee" / "configs" / "urdf" / "heri_II.urdf"
+        if urdf.is_file():
+            ref = load_hand(urdf, packages={"end_effector": SHARED / "reference" / "rosee"})
+            cases.append(("HERI II reference URDF (STL hulls), object 01", lambda dt: bench_heri(ref, dt)))
+    print(f"median of {REPEAT} runs; 2.0 s simulated per run; {os.cpu_count()} CPUs")
+    for name, fn in cases:
+        for dt in (0.001, 0.002):
+            wall, comp, steps, held = fn(dt)
+            print(
+                f"{name:48s} dt={dt * 1e3:.1f} ms  steps={steps:5d}  wall={wall:.3f} s  "
+                f"compile={comp:.3f} s  x{2.0 / wall:.0f} real time  held={held}"
+            )
+
+
+if __name__ == "__main__":
+    main()
