@@ -69,11 +69,12 @@ def test_open_hand_drops_the_object(tmp_path: Path) -> None:
 
 
 def test_near_zero_squeeze_slips(tmp_path: Path) -> None:
-    """Negative control: forces scaled to 1 % (final = grasp + 1 % of the squeeze): the object slips."""
+    """Negative control: forces scaled to 1 % (final = pre-grasp + 1 % of the grasp delta): the object slips."""
 
     def edit(p: dict) -> None:
-        g, f = p["motors"]["grasp"][0], p["motors"]["final"][0]
-        p["motors"]["final"] = [g + 0.01 * (f - g)]
+        pre, delta = p["motors"]["pregrasp"][0], p["motors"]["grasp"][0]
+        p["motors"]["grasp"] = [0.01 * delta]
+        p["motors"]["final"] = [pre + 0.01 * delta]
         p["motors"]["torque"] = [0.01 * t for t in p["motors"]["torque"]]
         for c in p["contacts"]:
             c["force"] = [0.01 * v for v in c["force"]]

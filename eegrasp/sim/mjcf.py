@@ -387,6 +387,11 @@ def build_mjcf(
     object_body = None
     if obj is not None:
         object_body = "object"
+        if max(obj.epsilon) > 2.0:
+            warnings.append(
+                f"object {obj.name!r}: epsilon {list(obj.epsilon)} > 2 is not convex; "
+                "MuJoCo collides its convex hull"
+            )
         V, F = superquadric_mesh(obj.a, obj.epsilon, s.mesh_rings, 2 * s.mesh_rings)
         faces = " ".join(str(int(i)) for i in F.ravel())
         assets.append(f'    <mesh name="object" inertia="convex" vertex="{_vec(V)}" face="{faces}"/>')

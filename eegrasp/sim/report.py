@@ -89,7 +89,7 @@ def build_report(
         "simulated_torque": result.motor_torques,
     }
     if plan.grasp is not None:
-        motors["planned_grasp"] = plan.grasp
+        motors["planned_grasp_delta"] = plan.grasp
     if plan.torque is not None:
         motors["planned_torque"] = plan.torque
 
