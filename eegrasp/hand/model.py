@@ -342,24 +342,24 @@ class Hand:
             q = q[None, :]
         n = q.shape[0]
         kin = self._kin  # type: ignore[attr-defined]
-        out = np.empty((n, len(self.links), 4, 4))
-        out[:, 0] = np.eye(4)
+        poses: list[np.ndarray | None] = [None] * len(self.links)
+        poses[0] = np.broadcast_to(np.eye(4), (n, 4, 4))
         origins, axes = kin["origins"], kin["axes"]
         for i, j in enumerate(self.joints):
-            parent = out[:, kin["parent_link"][i]]
-            base = parent @ origins[i]
+            parent = poses[kin["parent_link"][i]]
+            assert parent is not None
+            # (N,4,4) @ constant (4,4) as one (4N,4) @ (4,4) product: ~5x faster than a stacked matmul
+            base = (parent.reshape(-1, 4) @ origins[i]).reshape(n, 4, 4)
             if j.type == "fixed":
-                out[:, kin["child_link"][i]] = base
+                poses[kin["child_link"][i]] = base
                 continue
-            M = np.zeros((n, 4, 4))
-            M[:, 3, 3] = 1.0
+            child = base.copy()
             if j.type == "prismatic":
-                M[:, 0, 0] = M[:, 1, 1] = M[:, 2, 2] = 1.0
-                M[:, :3, 3] = q[:, i, None] * axes[i]
+                child[:, :3, 3] += (base[:, :3, :3] @ axes[i]) * q[:, i, None]
             else:
-                M[:, :3, :3] = _rotations(axes[i], q[:, i])
-            out[:, kin["child_link"][i]] = base @ M
-        return out
+                child[:, :3, :3] = base[:, :3, :3] @ _rotations(axes[i], q[:, i])
+            poses[kin["child_link"][i]] = child
+        return np.stack(poses, axis=1)  # type: ignore[arg-type]
 
     def fk(self, qa: Any) -> np.ndarray:
         """Actuator vectors (N, na) → link poses in the root frame (N, n_links, 4, 4)."""
@@ -410,6 +410,10 @@ def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     x, y, z = axis
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     K2 = K @ K
-    s = np.sin(angles)[:, None, None]
-    c = (1.0 - np.cos(angles))[:, None, None]
-    return np.eye(3) + s * K + c * K2
+    s = np.sin(angles)
+    c = 1.0 - np.cos(angles)
+    out = np.empty((angles.shape[0], 9))
+    Kf, K2f, If = K.ravel(), K2.ravel(), np.eye(3).ravel()
+    for k in range(9):
+        out[:, k] = If[k] + s * Kf[k] + c * K2f[k]
+    return out.reshape(-1, 3, 3)
