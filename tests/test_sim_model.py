@@ -135,3 +135,24 @@ def test_missing_mujoco_is_a_clear_exit_2(tmp_path) -> None:
     assert "MuJoCo is not installed" in r.stderr and "eegrasp-planner[sim]" in r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "x.xml").exists()
+
+
+def test_mimic_chains_resolve_to_the_actuated_root() -> None:
+    """b = 2a + 0.1, c = −0.5 b, d = b²: fitted against a, exact, and enforced by MuJoCo's equalities."""
+    h = _hand(SIM_DATA / "chain.yaml")
+    fits = {c.joint: c for c in fit_couplings(h)}
+    assert all(c.source == "a" for c in fits.values())
+    assert np.allclose(fits["b"].coef, [0.1, 2, 0, 0, 0], atol=1e-12) and fits["b"].kind == "linear"
+    assert np.allclose(fits["c"].coef, [-0.05, -1, 0, 0, 0], atol=1e-12) and fits["c"].kind == "linear"
+    assert np.allclose(fits["d"].coef, [0.01, 0.4, 4, 0, 0], atol=1e-9) and fits["d"].max_error < 1e-12
+    mujoco = pytest.importorskip("mujoco")
+    m = mujoco.MjModel.from_xml_string(build_mjcf(h).xml)
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 0.6
+    for _ in range(1500):  # 3 s at 2 ms: the position loop settles in ~0.1 s
+        mujoco.mj_step(m, d)
+    q = {name: d.joint(name).qpos[0] for name in "abcd"}
+    assert q["a"] == pytest.approx(0.6, abs=1e-4)
+    assert q["b"] == pytest.approx(1.3, abs=1e-4)
+    assert q["c"] == pytest.approx(-0.65, abs=1e-4)
+    assert q["d"] == pytest.approx(1.69, abs=1e-3)
