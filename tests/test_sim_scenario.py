@@ -46,6 +46,7 @@ def test_planned_squeeze_holds_with_hand_computed_forces() -> None:
         # 2 N planned; the contact settles ~0.2 mm deep (soft contact), so 400 N/m × 2 jaws loses ~3 %
         assert row["simulated_normal_force"] == pytest.approx(row["planned_normal_force"], rel=0.06)
         assert row["simulated_force"][2] == pytest.approx(0.4905, abs=0.01)
+        assert row["point_offset_m"] < 0.002  # the jaw pushes on the face centre it was planned at
     assert rep["motors"]["simulated_torque"][0] == pytest.approx(4.0, rel=0.06)
     assert rep["motors"]["at_release"][0] == pytest.approx(0.025, abs=5e-4)
     sim = rep["simulation"]

@@ -311,8 +311,7 @@ def build_mjcf(
                     warnings.append(f"link {link!r}: collision mesh {k} is degenerate (flat); skipped")
                     continue
                 assets.append(
-                    f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" '
-                    f'vertex="{_vec(hv)}"/>'
+                    f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" vertex="{_vec(hv)}"/>'
                 )
                 geom = f'type="mesh" mesh={name}'
             else:
@@ -389,8 +388,7 @@ def build_mjcf(
         object_body = "object"
         if max(obj.epsilon) > 2.0:
             warnings.append(
-                f"object {obj.name!r}: epsilon {list(obj.epsilon)} > 2 is not convex; "
-                "MuJoCo collides its convex hull"
+                f"object {obj.name!r}: epsilon {list(obj.epsilon)} > 2 is not convex; MuJoCo collides its convex hull"
             )
         V, F = superquadric_mesh(obj.a, obj.epsilon, s.mesh_rings, 2 * s.mesh_rings)
         faces = " ".join(str(int(i)) for i in F.ravel())

@@ -72,15 +72,11 @@ def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
     try:
         raw = json.loads(text if text is not None else path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise InputError.at(
-            path, None, "file not found", "give the path of a plan written by `eegrasp plan`"
-        ) from None
+        raise InputError.at(path, None, "file not found", "give the path of a plan written by `eegrasp plan`") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError.at(path, None, f"cannot read: {exc}", "check the path and permissions") from None
     except json.JSONDecodeError as exc:
-        raise InputError.at(
-            path, f"line {exc.lineno}", f"not JSON: {exc.msg}", "give a plan JSON file"
-        ) from None
+        raise InputError.at(path, f"line {exc.lineno}", f"not JSON: {exc.msg}", "give a plan JSON file") from None
     if not isinstance(raw, dict):
         raise InputError.at(path, None, "a plan is one JSON object", "give a plan written by `eegrasp plan`")
     if raw.get("schema") != PLAN_SCHEMA:
@@ -111,9 +107,7 @@ def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
     if np.any(a <= 0) or np.any(eps <= 0):
         raise InputError.at(path, "object", "semi-axes and exponents must be positive", "fix the object")
     pos = _numbers(path, "object.position", obj.get("position"), 3)
-    rot = _numbers(
-        path, "object.rotation", np.asarray(obj.get("rotation", []), dtype=object).ravel().tolist(), 9
-    )
+    rot = _numbers(path, "object.rotation", np.asarray(obj.get("rotation", []), dtype=object).ravel().tolist(), 9)
     R = rot.reshape(3, 3)
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
         raise InputError.at(path, "object.rotation", "not a rotation matrix", "regenerate the plan")
@@ -126,9 +120,7 @@ def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
     contacts = []
     for i, c in enumerate(raw.get("contacts") or []):
         if not isinstance(c, dict) or not isinstance(c.get("finger"), str):
-            raise InputError.at(
-                path, f"contacts[{i}]", "expected an object with a finger name", "regenerate the plan"
-            )
+            raise InputError.at(path, f"contacts[{i}]", "expected an object with a finger name", "regenerate the plan")
         contacts.append(
             PlanContact(
                 finger=c["finger"],

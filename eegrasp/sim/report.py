@@ -45,8 +45,7 @@ def build_report(
                 end_displacement_m=p.end_displacement,
                 end_rotation_deg=p.end_rotation_deg,
                 held=bool(
-                    p.max_displacement <= criteria.max_displacement
-                    and p.max_rotation_deg <= criteria.max_rotation_deg
+                    p.max_displacement <= criteria.max_displacement and p.max_rotation_deg <= criteria.max_rotation_deg
                 ),
             )
         else:
@@ -56,9 +55,7 @@ def build_report(
         phases.append(entry)
 
     planned = {c.finger: c for c in plan.contacts}
-    touching = sorted(
-        k for k, v in result.contact_forces.items() if float(np.linalg.norm(v)) > CONTACT_FORCE_FLOOR
-    )
+    touching = sorted(k for k, v in result.contact_forces.items() if float(np.linalg.norm(v)) > CONTACT_FORCE_FLOOR)
     per_finger = []
     for name in sorted(set(planned) | set(result.contact_forces)):
         sim = result.contact_forces.get(name, np.zeros(3))
@@ -68,8 +65,14 @@ def build_report(
             "simulated_magnitude": float(np.linalg.norm(sim)),
             "links": result.contact_links.get(name, []),
         }
+        point = result.contact_points.get(name)
+        if point is not None:
+            row["simulated_point"] = point
         c = planned.get(name)
         if c is not None:
+            row["planned_point"] = c.point
+            if point is not None:
+                row["point_offset_m"] = float(np.linalg.norm(point - c.point))
             n = c.normal / max(float(np.linalg.norm(c.normal)), 1e-12)
             row.update(
                 planned_force=c.force,

@@ -85,6 +85,7 @@ class ScenarioResult:
     release_pose_error: float  # m, pose at release vs planned pose (weld compliance)
     contact_forces: dict[str, np.ndarray]  # finger (or "palm") → mean force on the object, world frame
     contact_links: dict[str, list[str]]
+    contact_points: dict[str, np.ndarray]  # finger → normal-force-weighted mean contact point
     motor_positions: np.ndarray  # at the end of the settle phase
     motor_torques: np.ndarray  # actuator forces, mean over the force window
     steps: int
@@ -130,9 +131,7 @@ def run_scenario(
     obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, model.object_body)
     obj_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object")
     hold = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "hold")
-    act_qadr = [
-        int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators
-    ]
+    act_qadr = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators]
 
     # consistent start: motors open, coupled joints on their polynomials
     for i, adr in enumerate(act_qadr):
@@ -179,6 +178,8 @@ def run_scenario(
     release_err = 0.0
     window_start = b_gravity - min(0.1, tl.gravity / 2)
     f_sum: dict[str, np.ndarray] = {}
+    p_sum: dict[str, np.ndarray] = {}  # Σ normal force · contact position
+    w_sum: dict[str, float] = {}
     links_seen: dict[str, set[str]] = {}
     tau_sum = np.zeros(len(model.actuators))
     n_window = 0
@@ -231,6 +232,9 @@ def run_scenario(
                 on_obj = f_world if con.geom2 == obj_geom else -f_world
                 who = body_finger.get(bid, "palm")
                 f_sum[who] = f_sum.get(who, np.zeros(3)) + on_obj
+                fn = abs(float(f6[0]))
+                p_sum[who] = p_sum.get(who, np.zeros(3)) + fn * con.pos
+                w_sum[who] = w_sum.get(who, 0.0) + fn
                 links_seen.setdefault(who, set()).add(body_link.get(bid, str(bid)))
         if progress is not None and step % report_every == 0:
             progress(step / n_steps)
@@ -239,10 +243,7 @@ def run_scenario(
         progress(1.0)
 
     after = [p for p in phases if p.start >= b_release - 1e-12]
-    ok = [
-        p.max_displacement <= crit.max_displacement and p.max_rotation_deg <= crit.max_rotation_deg
-        for p in after
-    ]
+    ok = [p.max_displacement <= crit.max_displacement and p.max_rotation_deg <= crit.max_rotation_deg for p in after]
     return ScenarioResult(
         phases=phases,
         held=all(ok),
@@ -250,6 +251,7 @@ def run_scenario(
         release_pose_error=release_err,
         contact_forces={k: v / max(n_window, 1) for k, v in sorted(f_sum.items())},
         contact_links={k: sorted(v) for k, v in sorted(links_seen.items())},
+        contact_points={k: p_sum[k] / w_sum[k] for k in sorted(p_sum) if w_sum[k] > 0},
         motor_positions=motor_at_release,
         motor_torques=tau_sum / max(n_window, 1),
         steps=n_steps,

@@ -58,9 +58,7 @@ def simulate_plan(
     if not (0 < opt.timestep <= 0.01):
         raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0005 to 0.01 s")
     if opt.disturbance_fraction < 0 or opt.max_displacement <= 0 or opt.max_rotation_deg <= 0:
-        raise InputError.at(
-            "options", None, "disturbance must be ≥ 0 and the hold bounds > 0", "fix the options"
-        )
+        raise InputError.at("options", None, "disturbance must be ≥ 0 and the hold bounds > 0", "fix the options")
     check_motors(plan, hand, profile)
     warnings: list[str] = list(getattr(hand, "warnings", ()))
     mass, mass_source = object_mass(plan, opt.density)
@@ -82,9 +80,7 @@ def simulate_plan(
                 "simulate with the profile the plan was made for (--profile)",
             )
     # the plan's torsion coefficient counts only where given; elsewhere the profile's pad value
-    friction = {
-        k: (mu, gamma if gamma > 0 else _finger_torsion(hand, k)) for k, (mu, gamma) in friction.items()
-    }
+    friction = {k: (mu, gamma if gamma > 0 else _finger_torsion(hand, k)) for k, (mu, gamma) in friction.items()}
     obj = ObjectSpec(
         name=plan.object_name,
         a=plan.a,
@@ -108,9 +104,7 @@ def simulate_plan(
     timeline = opt.timeline
     criteria = Criteria(opt.max_displacement, opt.max_rotation_deg)
     disturbance = opt.disturbance_fraction * mass * float(np.linalg.norm(g))
-    result = run_scenario(
-        model, refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress
-    )
+    result = run_scenario(model, refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress)
     report = build_report(
         plan=plan,
         model=model,
