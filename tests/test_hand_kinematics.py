@@ -175,3 +175,35 @@ def test_two_finger_gripper_closes_symmetrically() -> None:
         left = hand.contact_points([[s]], "left")[0]
         right = hand.contact_points([[s]], "right")[0]
         assert left[1] == pytest.approx(0.045 - s) and right[1] == pytest.approx(-(0.045 - s))
+
+
+def test_profile_referencing_urdf_takes_fingers_from_srdf(tmp_path) -> None:
+    """A YAML profile that points at a URDF: kinematics and fingers from URDF+SRDF, data from YAML."""
+    root = rosee_or_skip()
+    prof = tmp_path / "heri_ref.yaml"
+    prof.write_text(
+        f"name: heri_ref\nkinematics:\n  urdf: {root}/configs/urdf/heri_II.urdf\n"
+        f"  srdf: {root}/configs/srdf/heri_II.srdf\n  packages: {{end_effector: {root}}}\n"
+        "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 1.981511, torque_limit: 3.3}\n"
+        "actuators:\n  - {name: motor_finger1}\n  - {name: motor_finger2}\n  - {name: motor_finger3}\n"
+        "  - {name: motor_thumb}\n"
+    )
+    hand = load_hand(prof)
+    assert [f.name for f in hand.fingers] == ["finger_1", "finger_2", "finger_3", "thumb"]
+    assert [f.tip for f in hand.fingers] == ["LFP1_3", "LFP2_3", "LFP3_3", "SFP1_2"]
+    assert all(f.friction == 0.5 for f in hand.fingers) and hand.opposing_finger == "thumb"
+    assert hand.data.stiffness is not None and hand.collision["LFP2_3"][0].kind == "mesh"
+    assert sorted(j.name for j in hand.joints if j.passive) == ["BASE__LFB1", "BASE__LFB2", "BASE__LFB3",
+                                                                 "BASE__SFB1"]
+
+
+def test_reference_fingers_follow_srdf_rules() -> None:
+    """primitives.md §1/§6: finger names and tips of the reference hands."""
+    assert [(f.name, f.tip) for f in reference_hand("test_ee").fingers] == [
+        ("finger_1", "left_fingertip"), ("finger_2", "right_fingertip1"), ("finger_3", "right_fingertip2")]
+    assert [(f.name, f.tip) for f in reference_hand("heri_II").fingers] == [
+        ("finger_1", "LFP1_3"), ("finger_2", "LFP2_3"), ("finger_3", "LFP3_3"), ("thumb", "SFP1_2")]
+    assert reference_hand("test_ee").n_actuators == 6 and reference_hand("two_finger").n_actuators == 4
+    mimic = reference_hand("two_finger_mimic")
+    assert mimic.actuators == ("base_to_left_finger",)
+    assert mimic.mimic_root("right_finger_to_right_fingertip") == "base_to_left_finger"
