@@ -94,6 +94,16 @@ def test_every_shipped_profile_compiles_and_matches_fk(profile: str) -> None:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, built.body_of_link[link])
             assert np.allclose(d.xpos[bid], poses[k, li, :3, 3], atol=1e-9), link
             assert np.allclose(d.xmat[bid].reshape(3, 3), poses[k, li, :3, :3], atol=1e-9), link
+            for n, shape in enumerate(h.collision.get(link, ())):
+                if shape.kind == "mesh":
+                    continue  # hull vertices are inlined in the link frame: covered by the body pose
+                gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{link}/{n}")
+                T = poses[k, li] @ shape.origin
+                assert np.allclose(d.geom_xpos[gid], T[:3, 3], atol=1e-9), (link, n)
+                assert np.allclose(d.geom_xmat[gid].reshape(3, 3), T[:3, :3], atol=1e-9), (link, n)
+                size = np.asarray(shape.size, dtype=float)
+                half = {"box": size / 2, "sphere": size[:1]}.get(shape.kind, size[:2] / [1, 2])
+                assert np.allclose(m.geom_size[gid][: len(half)], half), (link, n)
 
 
 @pytest.mark.shared
