@@ -166,3 +166,35 @@ def test_mimic_chains_resolve_to_the_actuated_root() -> None:
     assert q["b"] == pytest.approx(1.3, abs=1e-4)
     assert q["c"] == pytest.approx(-0.65, abs=1e-4)
     assert q["d"] == pytest.approx(1.69, abs=1e-3)
+
+
+@pytest.mark.shared
+def test_mirrored_meshes_land_where_the_hand_puts_them(rosee) -> None:
+    """Schunk SVH (negative mesh scales): each MuJoCo mesh, placed by its geom, covers the Hand's vertices."""
+    mujoco = pytest.importorskip("mujoco")
+    from scipy.spatial import ConvexHull
+
+    h = _hand(rosee / "configs" / "urdf" / "schunk.urdf", packages={"end_effector": rosee})
+    built = build_mjcf(h)
+    m = mujoco.MjModel.from_xml_string(built.xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    poses = h.fk(np.clip(np.zeros((1, h.n_actuators)), h.actuator_lower, h.actuator_upper))[0]
+    checked = 0
+    for li, link in enumerate(h.links):
+        for n, shape in enumerate(h.collision.get(link, ())):
+            if shape.kind != "mesh":
+                continue
+            gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{link}/{n}")
+            mid = m.geom_dataid[gid]
+            v = m.mesh_vert[m.mesh_vertadr[mid] : m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+            world_mj = v @ d.geom_xmat[gid].reshape(3, 3).T + d.geom_xpos[gid]
+            T = poses[li] @ shape.origin
+            world_hand = shape.vertices @ T[:3, :3].T + T[:3, 3]
+            hull = ConvexHull(world_hand)
+            assert np.allclose(world_mj.min(0), world_hand.min(0), atol=1e-6), (link, n)
+            assert np.allclose(world_mj.max(0), world_hand.max(0), atol=1e-6), (link, n)
+            # every MuJoCo vertex lies on or inside the hull of the Hand's vertices
+            assert np.all(hull.equations[:, :3] @ world_mj.T + hull.equations[:, 3:] <= 1e-6), (link, n)
+            checked += 1
+    assert checked == sum(s.kind == "mesh" for shapes in h.collision.values() for s in shapes) > 10
