@@ -126,6 +126,9 @@ def simulate(
         float, typer.Option("--density", help="kg/m³, only when the plan gives neither mass nor load.")
     ] = 500.0,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="Also write the report here.")] = None,
+    mjcf: Annotated[
+        Path | None, typer.Option("--mjcf", help="Write the simulated scene (keyframe 'grasp' at release).")
+    ] = None,
     json_only: Annotated[bool, typer.Option("--json-only", help="No progress or warnings on stderr.")] = (
         False
     ),
@@ -143,14 +146,14 @@ def simulate(
     opts = SimulateOptions(timestep=timestep, disturbance_fraction=disturbance,
                            max_displacement=max_displacement, max_rotation_deg=max_rotation, density=density)
     if json_only:
-        report, _ = simulate_plan(sim_plan, hand, prof, opts)
+        report, scene = simulate_plan(sim_plan, hand, prof, opts)
     else:
         from rich.console import Console
         from rich.progress import Progress
 
         with Progress(console=Console(stderr=True), transient=True) as bar:
             task = bar.add_task(f"simulating {plan.name}", total=1.0)
-            report, _ = simulate_plan(sim_plan, hand, prof, opts,
+            report, scene = simulate_plan(sim_plan, hand, prof, opts,
                                       progress=lambda f: bar.update(task, completed=f))
         for w in report["warnings"]:
             sys.stderr.write(f"eegrasp: warning: {w}\n")
@@ -159,6 +162,8 @@ def simulate(
                          f"{report['simulation']['simulated_s']:.2f} s simulated in "
                          f"{report['simulation']['wall_time_s']:.2f} s\n")
     text = dumps(report) + "\n"
+    if mjcf is not None:
+        write_atomic(mjcf, scene)
     if output is not None:
         write_atomic(output, text)
     sys.stdout.write(text)

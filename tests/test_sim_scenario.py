@@ -121,13 +121,21 @@ def test_bad_plans_exit_2_with_one_line(tmp_path: Path, edit, message: str) -> N
     assert len(lines) == 1 and message in lines[0] and str(path) in lines[0]
 
 
-def test_progress_and_verdict_go_to_stderr() -> None:
-    """Without --json-only stdout is still exactly the JSON report; people read stderr."""
-    pytest.importorskip("mujoco")
-    r = run_cli("simulate", str(PLAN), "--profile", str(PROFILE))
+def test_progress_and_verdict_go_to_stderr_and_the_scene_is_written(tmp_path: Path) -> None:
+    """Without --json-only stdout is still exactly the JSON report; --mjcf writes the scene with
+    a `grasp` keyframe (the state at release) in which both jaws touch the object."""
+    mujoco = pytest.importorskip("mujoco")
+    scene = tmp_path / "scene.xml"
+    r = run_cli("simulate", str(PLAN), "--profile", str(PROFILE), "--mjcf", str(scene))
     assert r.returncode == 0
     assert json.loads(r.stdout)["held"] is True
     assert "held" in r.stderr
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "grasp"))
+    mujoco.mj_forward(m, d)
+    touching = {m.body(m.geom_bodyid[g]).name for c in d.contact[: d.ncon] for g in (c.geom1, c.geom2)}
+    assert {"left_finger", "right_finger", "object"} <= touching
 
 
 def test_default_profile_comes_from_the_plan() -> None:

@@ -454,3 +454,12 @@ def compile_model(xml: str) -> Any:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         raise ValueError(f"MuJoCo rejected the generated model: {exc}") from exc
+
+
+def with_keyframe(xml: str, name: str, qpos: np.ndarray, ctrl: np.ndarray) -> str:
+    """The model with a `<keyframe>` holding a state (e.g. the grasp at release) for MuJoCo's viewer."""
+    key = f'  <keyframe>\n    <key name={quoteattr(name)} qpos="{_vec(qpos)}" ctrl="{_vec(ctrl)}"/>\n  </keyframe>\n'
+    head, sep, tail = xml.rpartition("</mujoco>")
+    if not sep:
+        raise ValueError("not an MJCF document")
+    return head + key + sep + tail

@@ -12,7 +12,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -93,7 +92,8 @@ class ScenarioResult:
     wall_time: float
     compile_time: float
     gravity_force: np.ndarray
-    extra: dict[str, Any] = field(default_factory=dict)
+    qpos_at_release: np.ndarray = field(default_factory=lambda: np.zeros(0))  # full state, for a keyframe
+    ctrl_final: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def _smooth(u: float) -> float:
@@ -184,6 +184,7 @@ def run_scenario(
     tau_sum = np.zeros(len(model.actuators))
     n_window = 0
     motor_at_release = np.zeros(len(model.actuators))
+    qpos_at_release = d.qpos.copy()
     f6 = np.zeros(6)
     pi = 0
     report_every = max(1, n_steps // 100)
@@ -209,6 +210,7 @@ def run_scenario(
             ref_pos, ref_quat = d.xpos[obj].copy(), d.xquat[obj].copy()
             release_err = float(np.linalg.norm(ref_pos - planned_pos))
             motor_at_release = np.array([d.qpos[a] for a in act_qadr])
+            qpos_at_release = d.qpos.copy()
         d.xfrc_applied[obj, :3] = ph.force if ph.force is not None else 0.0
         mujoco.mj_step(m, d)
 
@@ -259,4 +261,6 @@ def run_scenario(
         wall_time=wall,
         compile_time=compile_time,
         gravity_force=gravity_force,
+        qpos_at_release=qpos_at_release,
+        ctrl_final=np.asarray(refs.final, dtype=float).copy(),
     )

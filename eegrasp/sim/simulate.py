@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from eegrasp.errors import InputError
-from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf
+from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf, with_keyframe
 from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object_mass
 from eegrasp.sim.report import build_report
 from eegrasp.sim.scenario import Criteria, MotorRefs, Timeline, run_scenario
@@ -52,8 +52,11 @@ def simulate_plan(
     profile: str | Path,
     options: SimulateOptions | None = None,
     progress: Callable[[float], None] | None = None,
-) -> tuple[dict[str, Any], MjcfModel]:
-    """Build the hand + object model for `plan`, run the scenario and return (report, model)."""
+) -> tuple[dict[str, Any], str]:
+    """Build the hand + object model for `plan`, run the scenario; return (report, scene MJCF).
+
+    The scene is the simulated model with a keyframe `grasp`: the state at the instant of release.
+    """
     opt = options or SimulateOptions()
     if not (0 < opt.timestep <= 0.01):
         raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0005 to 0.01 s")
@@ -120,7 +123,8 @@ def simulate_plan(
         warnings=warnings,
     )
     report["profile"] = str(profile)
-    return report, model
+    scene = with_keyframe(model.xml, "grasp", result.qpos_at_release, result.ctrl_final)
+    return report, scene
 
 
 def _finger_torsion(hand: Any, name: str) -> float:
