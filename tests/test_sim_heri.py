@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.conftest import OBJECTS, PROFILES, REPO, run_cli
@@ -44,3 +45,54 @@ def test_heri_ii_plan_holds_under_gravity(tmp_path: Path, name: str) -> None:
     assert set(rep["contacts"]["planned_fingers"]) <= set(rep["contacts"]["simulated_fingers"])
     # the fingers, not the palm, carry the weight
     assert "palm" not in rep["contacts"]["simulated_fingers"]
+
+
+def _first_contact(hand, finger: str, inside) -> tuple[float, np.ndarray] | None:
+    """Motor value and point where a finger's planning point first enters the object (None: never)."""
+    from scipy.optimize import brentq
+
+    i = hand.finger(finger).actuator_ids[0]
+
+    def g(x: float) -> float:
+        qa = np.zeros((1, hand.n_actuators))
+        qa[0, i] = x
+        return inside(hand.contact_points(qa, finger)[0])
+
+    xs = np.linspace(hand.actuator_lower[i], hand.actuator_upper[i], 400)
+    vals = [g(x) for x in xs]
+    for k in range(len(xs) - 1):
+        if vals[k] > 0 >= vals[k + 1]:
+            x0 = brentq(g, xs[k], xs[k + 1], xtol=1e-12)
+            qa = np.zeros((1, hand.n_actuators))
+            qa[0, i] = x0
+            return x0, hand.contact_points(qa, finger)[0]
+    return None
+
+
+def test_object03_pinch_line_lies_outside_the_friction_cones() -> None:
+    """Why object 03 has no HERI II grasp (paper pose, planner.md §8), computed without the planner.
+
+    Only finger_2 and the thumb reach the 35 × 45 × 60 mm box; they touch opposite faces at heights
+    that differ by 24 mm, so the line between the contacts tilts 28.2° from the face normals, more
+    than the friction angle atan(0.5) = 26.6°: no pair of pushing forces inside both cones can even
+    be in equilibrium (and a soft-finger moment acts about the normal, not about this tilt).
+    """
+    from eegrasp.hand import load_hand
+
+    hand = load_hand(PROFILES / "heri_ii.yaml")
+    a, (e1, e2), c = np.array([0.0175, 0.0225, 0.03]), (0.1, 0.1), np.array([0.0, 0.0, 0.22])
+
+    def inside(p: np.ndarray) -> float:
+        """F^(ε1/2) − 1 of the superquadric: negative inside, positive outside."""
+        x = np.abs(p - c) / a
+        return float(((x[0] ** (2 / e2) + x[1] ** (2 / e2)) ** (e2 / e1) + x[2] ** (2 / e1)) ** (e1 / 2) - 1)
+
+    hits = {f.name: _first_contact(hand, f.name, inside) for f in hand.fingers}
+    assert hits["finger_1"] is None and hits["finger_3"] is None
+    (_, p2), (_, pt) = hits["finger_2"], hits["thumb"]
+    assert p2[1] == pytest.approx(0.0225, abs=1e-6) and pt[1] == pytest.approx(-0.0225, abs=1e-6)
+    d = p2 - pt
+    tilt = np.degrees(np.arctan2(abs(d[2]), np.hypot(d[0], d[1])))
+    mu = hand.finger("thumb").friction
+    assert tilt == pytest.approx(28.17, abs=0.05)
+    assert tilt > np.degrees(np.arctan(mu)) == pytest.approx(26.565, abs=1e-3)
