@@ -1,0 +1,243 @@
+"""Tip–tip collision backend on the hand's collision shapes (box, cylinder, sphere, mesh).
+
+Built on coal (the maintained successor of hpp-fcl). Why coal: its GJK/EPA gives the exact
+penetration depth of convex solids (checked against the Minkowski-difference hull, see
+docs/extract.md), whereas python-fcl's libccd EPA overestimated HERI II tip depths by up to 2×, and
+neither library's mesh–mesh (BVH) query returns a meaningful depth (only per-triangle values).
+
+Model, per tip link:
+- every primitive shape is a coal primitive; every mesh is its convex hull (coal `Convex`), plus the
+  triangle BVH when the mesh is not convex (volume < 99 % of its hull);
+- *contact* = the hulls/primitives intersect and, for a non-convex mesh, the triangle surfaces
+  intersect too (the test MoveIt/ROSEE make), so a concave notch does not report a false contact;
+- *depth* = the EPA penetration depth of the convex solids (exact for convex tips, the depth of the
+  hulls otherwise), with the contact normal and point in the root frame;
+- a vectorised bounding-sphere broad phase in numpy prunes pairs before any narrow-phase call;
+- collision objects are built once and reused; only transforms change.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+CONVEX_VOLUME_RATIO = 0.99  # a mesh whose volume is ≥ 99 % of its hull's is treated as convex
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A tip–tip contact: positive penetration depth (m), unit normal and point in the root frame."""
+
+    depth: float
+    normal: tuple[float, float, float]
+    pos: tuple[float, float, float]
+
+
+@dataclass
+class _Solid:
+    """One collision shape ready for coal: convex geometry, optional BVH, and its link-frame origin."""
+
+    origin: np.ndarray
+    convex: Any
+    bvh: Any | None
+    points: np.ndarray  # (K, 3) points in the link frame bounding the shape (for the broad phase)
+
+
+def _coal() -> Any:
+    """Import coal lazily (heavy C++ extension) so importing eegrasp.hand stays light."""
+    import coal
+
+    return coal
+
+
+def _bvh(vertices: np.ndarray, faces: np.ndarray) -> Any:
+    """A coal OBBRSS triangle BVH."""
+    coal = _coal()
+    g = coal.BVHModelOBBRSS()
+    g.beginModel(len(faces), len(vertices))
+    g.addVertices(np.ascontiguousarray(vertices, dtype=float))
+    g.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    g.endModel()
+    return g
+
+
+_HULL_CACHE: dict[bytes, tuple[Any, Any | None, np.ndarray]] = {}
+
+
+def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | None, np.ndarray]:
+    """Convex hull (coal Convex), BVH if concave, and hull vertices; cached by mesh content."""
+    import hashlib
+
+    import trimesh
+
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    key = hashlib.sha1(v.tobytes() + f.tobytes()).digest()
+    hit = _HULL_CACHE.get(key)
+    if hit is not None:
+        return hit
+    mesh = trimesh.Trimesh(v, f, process=False)
+    hull = mesh.convex_hull
+    hv = np.asarray(hull.vertices, dtype=float)
+    g = _bvh(hv, np.asarray(hull.faces))
+    g.buildConvexHull(True, "Qt")
+    convex = g.convex
+    concave = True
+    if mesh.is_watertight and hull.volume > 0:
+        concave = abs(mesh.volume) < CONVEX_VOLUME_RATIO * hull.volume
+    bvh = _bvh(v, f) if concave else None
+    out = (convex, bvh, hv)
+    _HULL_CACHE[key] = out
+    return out
+
+
+def _box_corners(half: Sequence[float]) -> np.ndarray:
+    """The 8 corners of an origin-centred box of half-extents `half`."""
+    hx, hy, hz = half
+    return np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+
+
+def make_solid(shape: Any) -> _Solid:
+    """Turn a hand `Shape` (kind box|cylinder|sphere|mesh) into a reusable coal solid."""
+    coal = _coal()
+    origin = np.asarray(shape.origin, dtype=float)
+    kind = shape.kind
+    if kind == "box":
+        sx, sy, sz = (float(v) for v in shape.size)
+        geom, bvh, pts = coal.Box(sx, sy, sz), None, _box_corners((sx / 2, sy / 2, sz / 2))
+    elif kind == "cylinder":
+        r, length = (float(v) for v in shape.size)
+        geom, bvh, pts = coal.Cylinder(r, length), None, _box_corners((r, r, length / 2))
+    elif kind == "sphere":
+        r = float(shape.size[0])
+        geom, bvh, pts = coal.Sphere(r), None, _box_corners((r, r, r)) / math.sqrt(3.0)
+    elif kind == "mesh":
+        geom, bvh, pts = _mesh_solid(shape.vertices, shape.faces)
+    else:
+        raise ValueError(f"unknown collision shape kind {kind!r}")
+    pts_link = pts @ origin[:3, :3].T + origin[:3, 3]
+    return _Solid(origin=origin, convex=geom, bvh=bvh, points=pts_link)
+
+
+def _transform(T: np.ndarray) -> Any:
+    """numpy 4×4 → coal Transform3s."""
+    return _coal().Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+class TipCollider:
+    """Collision queries between the collision geometry of a set of links (the fingertips).
+
+    `links[i]`'s shapes come from `collision[links[i]]`; poses are (N, L, 4, 4) root-frame link
+    transforms in that order (e.g. `hand.fk(q)[:, link_ids]`).
+    """
+
+    def __init__(self, links: Sequence[str], collision: dict[str, Sequence[Any]]) -> None:
+        self.links = tuple(links)
+        self.solids: list[list[_Solid]] = []
+        centres, radii = [], []
+        for name in self.links:
+            shapes = collision.get(name, ())
+            if not shapes:
+                raise ValueError(f"link {name!r} has no collision geometry")
+            solids = [make_solid(s) for s in shapes]
+            self.solids.append(solids)
+            pts = np.concatenate([s.points for s in solids])
+            c = (pts.min(axis=0) + pts.max(axis=0)) / 2
+            centres.append(c)
+            radii.append(float(np.linalg.norm(pts - c, axis=1).max()) * (1 + 1e-9) + 1e-12)
+        self.centres = np.array(centres)  # (L, 3) in each link's frame
+        self.radii = np.array(radii)  # (L,)
+        coal = _coal()
+        self._req = coal.CollisionRequest()
+        self._req.enable_contact = True
+        self._req.num_max_contacts = 1
+        self._req_bool = coal.CollisionRequest()
+        self._req_bool.enable_contact = False
+        self._req_bool.num_max_contacts = 1
+        self._dreq = coal.DistanceRequest()
+        self.narrow_calls = 0
+
+    # --------------------------------------------------------------------------- broad phase
+    def broad_phase(self, poses: np.ndarray, pairs: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """(N, P) bool: the bounding spheres of each pair (i, j) overlap (within `margin`)."""
+        pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+        c = np.einsum("nlij,lj->nli", poses[:, :, :3, :3], self.centres) + poses[:, :, :3, 3]
+        d = np.linalg.norm(c[:, pairs[:, 0]] - c[:, pairs[:, 1]], axis=-1)
+        return d <= self.radii[pairs[:, 0]] + self.radii[pairs[:, 1]] + margin
+
+    # -------------------------------------------------------------------------- narrow phase
+    def collides(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> bool:
+        """Boolean contact between link i at pose Ti and link j at pose Tj."""
+        return self._contact(i, j, Ti, Tj, want_depth=False) is not None
+
+    def contact(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> Contact | None:
+        """The deepest contact between link i (pose Ti) and link j (pose Tj), or None."""
+        return self._contact(i, j, Ti, Tj, want_depth=True)
+
+    def _contact(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray, want_depth: bool) -> Contact | None:
+        coal = _coal()
+        best: Contact | None = None
+        for a in self.solids[i]:
+            Ta = Ti @ a.origin
+            ta = _transform(Ta)
+            for b in self.solids[j]:
+                Tb = Tj @ b.origin
+                tb = _transform(Tb)
+                self.narrow_calls += 1
+                res = coal.CollisionResult()
+                if not coal.collide(a.convex, ta, b.convex, tb, self._req_bool if not want_depth else self._req, res):
+                    continue
+                if a.bvh is not None or b.bvh is not None:
+                    # a concave mesh: its triangles must really intersect the other solid
+                    ga = a.bvh if a.bvh is not None else a.convex
+                    gb = b.bvh if b.bvh is not None else b.convex
+                    r2 = coal.CollisionResult()
+                    if not coal.collide(ga, ta, gb, tb, self._req_bool, r2):
+                        continue
+                if not want_depth:
+                    return Contact(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+                c = res.getContact(0)
+                depth = -float(c.penetration_depth)  # coal: signed distance, negative inside
+                if best is None or depth > best.depth:
+                    n = np.asarray(c.normal, dtype=float)
+                    p = np.asarray(c.pos, dtype=float)
+                    best = Contact(max(depth, 0.0), tuple(float(v) for v in n), tuple(float(v) for v in p))
+        return best
+
+    def surface_distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:
+        """Minimum distance (m) between the surfaces of links i and j; 0 when they touch."""
+        coal = _coal()
+        best = math.inf
+        for a in self.solids[i]:
+            ta = _transform(Ti @ a.origin)
+            for b in self.solids[j]:
+                tb = _transform(Tj @ b.origin)
+                self.narrow_calls += 1
+                ga = a.bvh if a.bvh is not None else a.convex
+                gb = b.bvh if b.bvh is not None else b.convex
+                res = coal.DistanceResult()
+                d = float(coal.distance(ga, ta, gb, tb, self._dreq, res))
+                best = min(best, max(d, 0.0))
+        return best
+
+    def pair_contacts(
+        self, poses: np.ndarray, pairs: Iterable[tuple[int, int]], want_depth: bool = True
+    ) -> dict[tuple[int, int], list[tuple[int, Contact]]]:
+        """For every pair, the samples (index, Contact) that collide; broad phase first, vectorised."""
+        pair_arr = np.array(list(pairs), dtype=int).reshape(-1, 2)
+        out: dict[tuple[int, int], list[tuple[int, Contact]]] = {}
+        if len(pair_arr) == 0:
+            return out
+        mask = self.broad_phase(poses, pair_arr)
+        for p, (i, j) in enumerate(pair_arr.tolist()):
+            hits: list[tuple[int, Contact]] = []
+            for n in np.flatnonzero(mask[:, p]).tolist():
+                c = self._contact(i, j, poses[n, i], poses[n, j], want_depth)
+                if c is not None:
+                    hits.append((n, c))
+            out[(i, j)] = hits
+        return out

@@ -1,0 +1,448 @@
+"""`extract_primitives`: every ROSEE primitive of a hand, by rules and seeded collision sampling.
+
+Stages (timed in `PrimitiveSet.stats["timings"]`): `setup` (tip map, collision objects),
+`kinematic` (Trig/TipFlex/FingFlex/SJMT), `tight` (PinchTight), `loose` (PinchLoose: widened
+check, then distances) and `multi` (MultiplePinchTight_N). FK is batched over all samples of a
+stage; a numpy bounding-sphere broad phase prunes (sample, pair) candidates before coal.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from eegrasp.errors import InputError
+from eegrasp.primitives.model import Primitive, PrimitiveSet, State, make_primitive, sort_key
+from eegrasp.primitives.rules import TipMap, kinematic_primitives, tip_map
+from eegrasp.primitives.sampling import grid, stage_rng, uniform, widened_limits
+
+KEEP = 3  # states kept per pinch (ROSEE)
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class ExtractSettings:
+    """Knobs of one extraction run (defaults = ROSEE's sample counts, seed 0, 31-point grid)."""
+
+    seed: int = 0
+    samples_tight: int = 5000
+    samples_loose: int = 5000
+    samples_loose_distance: int = 5000
+    samples_multi: int = 3000
+    grid_points: int = 31
+    grid_max_dof: int = 3
+    strict: bool = True
+    loose_distance: str = "origin"
+    whole_finger: bool = False
+    collision: bool = True
+
+    def validate(self) -> None:
+        """Reject zero/negative counts and unknown modes (exit 2)."""
+        for name in ("samples_tight", "samples_loose", "samples_loose_distance", "samples_multi"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v <= 0:
+                flag = "--" + name.replace("_", "-")
+                raise InputError.at(flag, None, f"sample count must be a positive integer, got {v}",
+                                    f"give {flag} N with N ≥ 1")
+        if not isinstance(self.grid_points, int) or self.grid_points < 2:
+            raise InputError.at("--grid-points", None, f"must be ≥ 2, got {self.grid_points}",
+                                "give --grid-points 31 (endpoints included)")
+        if not isinstance(self.grid_max_dof, int) or self.grid_max_dof < 0:
+            raise InputError.at("--grid-max-dof", None, f"must be ≥ 0, got {self.grid_max_dof}",
+                                "give 0 to disable the grid, 3 by default")
+        if self.loose_distance not in ("origin", "surface"):
+            raise InputError.at("--loose-distance", None, f"unknown mode {self.loose_distance!r}",
+                                "use origin or surface")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError.at("--seed", None, f"seed must be a non-negative integer, got {self.seed}",
+                                "give --seed 0")
+
+
+@dataclass
+class _Cand:
+    """A candidate state: quality, generation order, stored positions and optional data."""
+
+    quality: float
+    order: int
+    q: np.ndarray
+    optional: dict[str, Any]
+
+
+def _select(cands: list[_Cand], descending: bool, keep: int = KEEP) -> list[_Cand]:
+    """Best `keep` candidates by quality (ties: generation order, grid first), distinct configs only."""
+    cands = sorted(cands, key=lambda c: ((-c.quality if descending else c.quality), c.order))
+    out: list[_Cand] = []
+    seen: set[bytes] = set()
+    for c in cands:
+        k = c.q.tobytes()
+        if k in seen:
+            continue
+        seen.add(k)
+        out.append(c)
+        if len(out) == keep:
+            break
+    return out
+
+
+class _Ctx:
+    """Shared per-run data: hand, tip map, colliders, limits, timings."""
+
+    def __init__(self, hand: Any, settings: ExtractSettings, progress: Progress | None) -> None:
+        from eegrasp.hand.collision import TipCollider
+
+        self.hand = hand
+        self.s = settings
+        self.progress = progress
+        self.tm: TipMap = tip_map(hand)
+        self.fingers = self.tm.fingers
+        self.tips = self.tm.tips
+        self.nf = len(self.fingers)
+        self.na = hand.n_actuators
+        self.rest = np.asarray(hand.actuator_rest, dtype=float)
+        self.lo = np.asarray(hand.actuator_lower, dtype=float)
+        self.hi = np.asarray(hand.actuator_upper, dtype=float)
+        self.aidx = hand.actuator_index
+        self.tip_ids = np.array([hand.link_index[t] for t in self.tips], dtype=int)
+        self.collider = TipCollider(self.tips, hand.collision)
+        self.fjoints = [np.array([self.aidx[a] for a in self.tm.joints_of(f)], dtype=int) for f in self.fingers]
+        self.pairs = list(itertools.combinations(range(self.nf), 2))
+        self.pair_cols = {p: np.union1d(self.fjoints[p[0]], self.fjoints[p[1]]).astype(int) for p in self.pairs}
+        self.whole = _WholeFinger(hand, self) if settings.whole_finger else None
+        self.narrow_calls = 0
+        self.samples = 0
+
+    def tick(self, stage: str, done: int, total: int) -> None:
+        """Report progress if a callback was given."""
+        if self.progress is not None:
+            self.progress(stage, done, total)
+
+    def tip_poses(self, Q: np.ndarray) -> np.ndarray:
+        """(N, nf, 4, 4) tip link poses (FK batched over all rows)."""
+        self.samples += len(Q)
+        if len(Q) == 0:
+            return np.zeros((0, self.nf, 4, 4))
+        return self.hand.fk(Q)[:, self.tip_ids]
+
+    def keep_cols(self, q: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Rest pose with `cols` taken from q (joints that cannot affect the contact go to rest)."""
+        out = self.rest.copy()
+        out[cols] = q[cols]
+        return out
+
+    def grid_for(self, cols: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Grid rows over `cols` when small enough (≤ grid_max_dof), else an empty (0, na) array."""
+        if len(cols) == 0 or len(cols) > self.s.grid_max_dof:
+            return np.zeros((0, self.na))
+        return grid(self.rest, lo, hi, cols.tolist(), self.s.grid_points)
+
+
+class _WholeFinger:
+    """Optional whole-finger filter: reject a pinch state in which other links of its fingers collide."""
+
+    def __init__(self, hand: Any, ctx: _Ctx) -> None:
+        from eegrasp.hand.collision import TipCollider
+
+        self.hand = hand
+        per_finger: list[list[str]] = []
+        for f in hand.fingers:
+            per_finger.append([ln for ln in f.links if hand.collision.get(ln)])
+        shared = set.intersection(*(set(x) for x in per_finger)) if per_finger else set()
+        self.links = sorted({ln for x in per_finger for ln in x if ln not in shared},
+                            key=lambda ln: hand.link_index[ln])
+        self.collider = TipCollider(self.links, hand.collision) if self.links else None
+        self.fl = [[self.links.index(ln) for ln in x if ln not in shared] for x in per_finger]
+        self.tip_local = [self.links.index(f.tip) if f.tip in self.links else -1 for f in hand.fingers]
+        self.lids = np.array([hand.link_index[ln] for ln in self.links], dtype=int)
+
+    def ok(self, q: np.ndarray, fingers: Sequence[int]) -> bool:
+        """True when no link pair of two different involved fingers collides, tip–tip excepted."""
+        if self.collider is None:
+            return True
+        poses = self.hand.fk(q[None, :])[:, self.lids]
+        for a, b in itertools.combinations(fingers, 2):
+            for i in self.fl[a]:
+                for j in self.fl[b]:
+                    if i == self.tip_local[a] and j == self.tip_local[b]:
+                        continue
+                    if not self.collider.broad_phase(poses, np.array([[i, j]]))[0, 0]:
+                        continue
+                    if self.collider.collides(i, j, poses[0, i], poses[0, j]):
+                        return False
+        return True
+
+
+def _check_pairs(ctx: _Ctx, poses: np.ndarray, pairs: Sequence[tuple[int, int]], depth: bool,
+                 rows: np.ndarray | None = None) -> dict[tuple[int, int], list[tuple[int, Any]]]:
+    """Colliding (sample, Contact) per pair; rows limits which samples each pair considers."""
+    out: dict[tuple[int, int], list[tuple[int, Any]]] = {p: [] for p in pairs}
+    if not pairs or len(poses) == 0:
+        return out
+    arr = np.array(pairs, dtype=int)
+    mask = ctx.collider.broad_phase(poses, arr)
+    if rows is not None:
+        mask &= rows
+    col = ctx.collider
+    for k, (a, b) in enumerate(pairs):
+        hits = out[(a, b)]
+        for n in np.flatnonzero(mask[:, k]).tolist():
+            c = col._contact(a, b, poses[n, a], poses[n, b], depth)
+            if c is not None:
+                hits.append((n, c))
+    ctx.narrow_calls = col.narrow_calls
+    return out
+
+
+def _stage_tight(ctx: _Ctx) -> tuple[list[Primitive], set[tuple[int, int]]]:
+    """PinchTight: grid (small pairs) then random samples; keep the 3 deepest per pair."""
+    s = ctx.s
+    Qr = uniform(stage_rng(s.seed, "tight"), ctx.lo, ctx.hi, s.samples_tight)
+    grids = [ctx.grid_for(ctx.pair_cols[p], ctx.lo, ctx.hi) for p in ctx.pairs]
+    owner = np.concatenate([np.full(len(g), k) for k, g in enumerate(grids)]) if grids else np.zeros(0, int)
+    Qg = np.concatenate(grids) if grids else np.zeros((0, ctx.na))
+    Q = np.concatenate([Qg, Qr])
+    poses = ctx.tip_poses(Q)
+    ng = len(Qg)
+    rows = np.ones((len(Q), len(ctx.pairs)), dtype=bool)
+    rows[:ng] = owner[:, None] == np.arange(len(ctx.pairs))[None, :]
+    ctx.tick("PinchTight", 0, len(ctx.pairs))
+    hits = _check_pairs(ctx, poses, ctx.pairs, depth=True, rows=rows)
+    prims: list[Primitive] = []
+    tight: set[tuple[int, int]] = set()
+    for k, p in enumerate(ctx.pairs):
+        cols = ctx.pair_cols[p]
+        cands = []
+        for n, c in hits[p]:
+            q = ctx.keep_cols(Q[n], cols)
+            opt = {"MoveItContact": {
+                "body_name_1": ctx.tips[p[0]], "body_name_2": ctx.tips[p[1]],
+                "body_type_1": 0, "body_type_2": 0, "depth": c.depth,
+                "normal": list(c.normal), "pos": list(c.pos)}}
+            cands.append(_Cand(c.depth, n, q, opt))
+        chosen = _filtered(ctx, cands, p, descending=True)
+        ctx.tick("PinchTight", k + 1, len(ctx.pairs))
+        if chosen:
+            tight.add(p)
+            prims.append(_pinch("pinchTight", ctx, p, cols, chosen))
+    return prims, tight
+
+
+def _filtered(ctx: _Ctx, cands: list[_Cand], fingers: Sequence[int], descending: bool) -> list[_Cand]:
+    """`_select`, applying the whole-finger filter (if on) to candidates in rank order."""
+    if ctx.whole is None:
+        return _select(cands, descending)
+    ranked = _select(cands, descending, keep=len(cands))
+    return [c for c in ranked if ctx.whole.ok(c.q, fingers)][:KEEP]
+
+
+def _pinch(action: str, ctx: _Ctx, fidx: Sequence[int], cols: np.ndarray, chosen: list[_Cand]) -> Primitive:
+    """Build a pinch primitive from the chosen candidates."""
+    names = [ctx.fingers[i] for i in fidx]
+    involved = tuple(a for i, a in enumerate(ctx.tm.actuators) if i in set(cols.tolist()))
+    states = [State(c.q, optional=c.optional) for c in chosen]
+    return make_primitive(action, tuple(sorted(names)), names, involved, states)
+
+
+def _stage_loose(ctx: _Ctx, tight: set[tuple[int, int]]) -> list[Primitive]:
+    """PinchLoose: pairs with no tight state that collide with widened limits; 3 nearest states."""
+    s = ctx.s
+    cands_pairs = [p for p in ctx.pairs if p not in tight]
+    if not cands_pairs:
+        return []
+    widen = sorted({ctx.tm.actuators[c] for p in cands_pairs for c in ctx.pair_cols[p]})
+    wlo, whi = widened_limits(ctx.hand, widen)
+    Qr = uniform(stage_rng(s.seed, "loose_widened"), wlo, whi, s.samples_loose)
+    grids = [ctx.grid_for(ctx.pair_cols[p], wlo, whi) for p in cands_pairs]
+    owner = np.concatenate([np.full(len(g), k) for k, g in enumerate(grids)])
+    Qg = np.concatenate(grids)
+    Q = np.concatenate([Qg, Qr])
+    poses = ctx.tip_poses(Q)
+    rows = np.ones((len(Q), len(cands_pairs)), dtype=bool)
+    rows[: len(Qg)] = owner[:, None] == np.arange(len(cands_pairs))[None, :]
+    ctx.tick("PinchLoose", 0, 2)
+    # boolean check; stop at the first hit of each pair (one is enough)
+    arr = np.array(cands_pairs, dtype=int)
+    mask = ctx.collider.broad_phase(poses, arr) & rows
+    survivors = []
+    for k, (a, b) in enumerate(cands_pairs):
+        for n in np.flatnonzero(mask[:, k]).tolist():
+            if ctx.collider.collides(a, b, poses[n, a], poses[n, b]):
+                survivors.append((a, b))
+                break
+    ctx.narrow_calls = ctx.collider.narrow_calls
+    ctx.tick("PinchLoose", 1, 2)
+    if not survivors:
+        return []
+    Qr = uniform(stage_rng(s.seed, "loose_distance"), ctx.lo, ctx.hi, s.samples_loose_distance)
+    grids = [ctx.grid_for(ctx.pair_cols[p], ctx.lo, ctx.hi) for p in survivors]
+    prims = []
+    poses_r = ctx.tip_poses(Qr)
+    for k, p in enumerate(survivors):
+        Qg = grids[k]
+        poses_g = ctx.tip_poses(Qg)
+        Qp = np.concatenate([Qg, Qr])
+        P = np.concatenate([poses_g, poses_r]) if len(Qg) else poses_r
+        a, b = p
+        if s.loose_distance == "origin":
+            d = np.linalg.norm(P[:, a, :3, 3] - P[:, b, :3, 3], axis=1)
+        else:
+            d = np.array([ctx.collider.surface_distance(a, b, P[n, a], P[n, b]) for n in range(len(P))])
+            ctx.narrow_calls = ctx.collider.narrow_calls
+        cols = ctx.pair_cols[p]
+        cands = [_Cand(float(d[n]), n, ctx.keep_cols(Qp[n], cols), {"distance": float(d[n])})
+                 for n in np.argsort(d, kind="stable")[: 50 * KEEP].tolist()]
+        chosen = _select(cands, descending=False)
+        prims.append(_pinch("pinchLoose", ctx, p, cols, chosen))
+    ctx.tick("PinchLoose", 2, 2)
+    return prims
+
+
+def _connected(n_nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> bool:
+    """True when the graph on `n_nodes` with `edges` is connected."""
+    nodes = list(n_nodes)
+    adj: dict[int, set[int]] = {v: set() for v in nodes}
+    for a, b in edges:
+        adj[a].add(b)
+        adj[b].add(a)
+    seen = {nodes[0]}
+    stack = [nodes[0]]
+    while stack:
+        v = stack.pop()
+        for w in adj[v] - seen:
+            seen.add(w)
+            stack.append(w)
+    return len(seen) == len(nodes)
+
+
+def _stage_multi(ctx: _Ctx) -> list[Primitive]:
+    """MultiplePinchTight_N for N in 3..n_fingers from one seeded batch (each sample has one |T|)."""
+    s = ctx.s
+    if ctx.nf < 3:
+        return []
+    Q = uniform(stage_rng(s.seed, "multi"), ctx.lo, ctx.hi, s.samples_multi)
+    poses = ctx.tip_poses(Q)
+    ctx.tick("MultiplePinchTight", 0, 1)
+    hits = _check_pairs(ctx, poses, ctx.pairs, depth=True)
+    per_sample: dict[int, list[tuple[tuple[int, int], float]]] = {}
+    for p, lst in hits.items():
+        for n, c in lst:
+            per_sample.setdefault(n, []).append((p, c.depth))
+    groups: dict[tuple[int, ...], list[_Cand]] = {}
+    for n in sorted(per_sample):
+        P = per_sample[n]
+        T = sorted({i for p, _ in P for i in p})
+        N = len(T)
+        if N < 3:
+            continue
+        edges = [p for p, _ in P]
+        if s.strict:
+            if len(edges) != math.comb(N, 2):
+                continue
+        elif len(edges) < N - 1 or not _connected(T, edges):
+            continue
+        cols = np.unique(np.concatenate([ctx.fjoints[i] for i in T])).astype(int)
+        total = float(sum(d for _, d in P))
+        groups.setdefault(tuple(T), []).append(_Cand(total, n, ctx.keep_cols(Q[n], cols), {"DepthSum": total}))
+    prims = []
+    for T, cands in sorted(groups.items()):
+        chosen = _filtered(ctx, cands, T, descending=False)
+        if not chosen:
+            continue
+        cols = np.unique(np.concatenate([ctx.fjoints[i] for i in T])).astype(int)
+        prims.append(_pinch(f"multiplePinchTight_{len(T)}", ctx, T, cols, chosen))
+    ctx.tick("MultiplePinchTight", 1, 1)
+    return prims
+
+
+def possible_types(n_fingers: int, collision: bool) -> list[str]:
+    """Every action name a hand with `n_fingers` fingers could produce."""
+    out = ["trig", "tipFlex", "fingFlex"] + [f"singleJointMultipleTips_{n}" for n in range(2, n_fingers + 1)]
+    if collision:
+        out += ["pinchTight", "pinchLoose"] + [f"multiplePinchTight_{n}" for n in range(3, n_fingers + 1)]
+    return out
+
+
+def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
+                       progress: Progress | None = None) -> PrimitiveSet:
+    """Find every primitive of `hand` (rules + seeded collision sampling); see docs/extract.md."""
+    s = settings or ExtractSettings()
+    s.validate()
+    src = getattr(hand, "source", None) or getattr(hand, "name", "<hand>")
+    if not hand.fingers:
+        raise InputError.at(src, "fingers", "the hand has no fingers",
+                            "define SRDF groups (chains ending on a link with <collision>) for the fingers")
+    collision = s.collision and bool(hand.collision)
+    if collision:
+        for f in hand.fingers:
+            if not hand.collision.get(f.tip):
+                raise InputError.at(src, f"finger {f.name}", f"fingertip {f.tip} has no collision geometry",
+                                    "add a <collision> element to the tip link, or run with --no-collision")
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    warnings: list[str] = []
+    tm = tip_map(hand)
+    kin, w = kinematic_primitives(hand, tm)
+    warnings += w
+    timings["kinematic"] = time.perf_counter() - t0
+    prims = list(kin)
+    stats: dict[str, Any] = {"timings": timings}
+    if collision:
+        t = time.perf_counter()
+        ctx = _Ctx(hand, s, progress)
+        timings["setup"] = time.perf_counter() - t
+        t = time.perf_counter()
+        tight_prims, tight = _stage_tight(ctx)
+        timings["tight"] = time.perf_counter() - t
+        t = time.perf_counter()
+        loose_prims = _stage_loose(ctx, tight)
+        timings["loose"] = time.perf_counter() - t
+        t = time.perf_counter()
+        multi_prims = _stage_multi(ctx)
+        timings["multi"] = time.perf_counter() - t
+        prims += tight_prims + loose_prims + multi_prims
+        stats["narrow_calls"] = ctx.narrow_calls
+        stats["fk_samples"] = ctx.samples
+        if not (tight_prims or loose_prims or multi_prims):
+            warnings.append("no tip collisions: add collision geometry to the fingertips or raise the sample "
+                            "counts")
+    timings["total"] = time.perf_counter() - t0
+    prims.sort(key=sort_key)
+    present = {p.type for p in prims}
+    empty = tuple(t for t in possible_types(len(hand.fingers), collision) if t not in present)
+    meta = run_meta(hand, s, collision)
+    return PrimitiveSet(actuators=tuple(hand.actuators), available=tuple(prims),
+                        fingers=tuple(f.name for f in hand.fingers), meta=meta, empty_types=empty,
+                        warnings=tuple(warnings), stats=stats)
+
+
+def run_meta(hand: Any, s: ExtractSettings, collision: bool) -> dict[str, Any]:
+    """Deterministic run record: version, input hashes, seed, sample counts, modes."""
+    import hashlib
+    from pathlib import Path
+
+    from eegrasp import __version__
+
+    inputs: dict[str, str] = {}
+    for p in getattr(hand, "sources", ()) or ():
+        path = Path(p)
+        if path.is_file():
+            inputs[path.name] = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
+    d = asdict(s)
+    return {
+        "version": __version__,
+        "hand": hand.name,
+        "inputs": inputs,
+        "seed": s.seed,
+        "samples": {"tight": s.samples_tight, "loose": s.samples_loose,
+                    "loose_distance": s.samples_loose_distance, "multi": s.samples_multi},
+        "grid": {"points": s.grid_points, "max_dof": s.grid_max_dof},
+        "strict": d["strict"],
+        "loose_distance": s.loose_distance,
+        "whole_finger": s.whole_finger,
+        "collision": collision,
+    }

@@ -1,0 +1,363 @@
+"""ROSEE's primitive YAML files: a dedicated emitter (ROSEE's exact layout) and a tolerant reader.
+
+ROSEE keys its entries by flow sequences (`[finger_2, thumb]:`), which `yaml.safe_load` refuses
+("found unhashable key"); the reader is a SafeLoader subclass that turns sequence keys into
+tuples. PyYAML's own emitter would write `? [a, b]` keys, valid YAML but not ROSEE's layout, so
+files are written by the small emitter below (layout: docs/extract.md, design primitives.md §4).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from eegrasp.errors import InputError
+from eegrasp.primitives.model import (
+    PRIMITIVE_TYPES,
+    Primitive,
+    PrimitiveSet,
+    State,
+    base_type,
+    make_primitive,
+    sort_key,
+    type_number,
+)
+
+_PLAIN = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-/]*\Z")
+_RESERVED = {"true", "false", "yes", "no", "on", "off", "null", "y", "n", "~"}
+_FILE_RE = re.compile(r"(pinchTight|pinchLoose|trig|tipFlex|fingFlex|singleJointMultipleTips_\d+|"
+                      r"multiplePinchTight_\d+)\.yaml\Z")
+
+
+# ------------------------------------------------------------------------------------ emitter
+def fmt_num(x: float) -> str:
+    """Shortest round-trip form; exact zero → `0`, integral → `1`; exponents keep a `.` for YAML 1.1."""
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"non-finite number {x!r}")
+    if x == 0.0:
+        return "0"
+    if x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    s = repr(x)
+    if "e" in s:
+        mant, _, exp = s.partition("e")
+        if "." not in mant:
+            mant += ".0"
+        if exp[0] not in "+-":
+            exp = "+" + exp
+        s = f"{mant}e{exp}"
+    return s
+
+
+def fmt_str(s: str) -> str:
+    """A YAML scalar for a name: plain when safe, else double-quoted (JSON escapes)."""
+    import json
+
+    if _PLAIN.match(s) and s.lower() not in _RESERVED:
+        return s
+    return json.dumps(s, ensure_ascii=False)
+
+
+def fmt_key(key: str | tuple[str, ...]) -> str:
+    """`[finger_2, thumb]` for a finger tuple, the plain name for an SJMT joint key."""
+    if isinstance(key, str):
+        return fmt_str(key)
+    return "[" + ", ".join(fmt_str(k) for k in key) + "]"
+
+
+def _joint_map(lines: list[str], indent: str, values: Mapping[str, float], as_list: bool) -> None:
+    """Joint → value lines sorted by joint name; `as_list` writes one-element flow lists."""
+    for name in sorted(values):
+        v = fmt_num(values[name])
+        lines.append(f"{indent}{fmt_str(name)}: [{v}]" if as_list else f"{indent}{fmt_str(name)}: {v}")
+
+
+def _optional(lines: list[str], indent: str, optional: Mapping[str, Any]) -> None:
+    """The `Optional` block: MoveItContact (nested map), distance or DepthSum."""
+    if not optional:
+        return
+    lines.append(f"{indent}Optional:")
+    ind = indent + "  "
+    for k, v in optional.items():
+        if isinstance(v, Mapping):
+            lines.append(f"{ind}{fmt_str(k)}:")
+            for k2, v2 in v.items():
+                lines.append(f"{ind}  {fmt_str(k2)}: {_value(v2)}")
+        else:
+            lines.append(f"{ind}{fmt_str(k)}: {_value(v)}")
+
+
+def _value(v: Any) -> str:
+    """A scalar or a flow list of numbers."""
+    if isinstance(v, str):
+        return fmt_str(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)) or hasattr(v, "tolist"):
+        seq = v.tolist() if hasattr(v, "tolist") else v
+        return "[" + ", ".join(_value(x) for x in seq) + "]"
+    if isinstance(v, int):
+        return str(v)
+    return fmt_num(v)
+
+
+def emit_entry(p: Primitive, actuators: Sequence[str]) -> str:
+    """One ROSEE entry (key line and its fields), without a trailing blank line."""
+    lines = [f"{fmt_key(p.key)}:", f"  PrimitiveType: {p.type_number}", f"  ActionName: {p.type}"]
+    if base_type(p.type) == "singleJointMultipleTips":
+        lines.append("  FingersInvolved: [" + ", ".join(fmt_str(f) for f in sorted(p.fingers)) + "]")
+        for st, label in zip(p.states, ("JointPosFurther", "JointPosNearer"), strict=False):
+            lines.append(f"  {st.label or label}:")
+            _joint_map(lines, "    ", st.as_dict(actuators), as_list=True)
+        return "\n".join(lines)
+    lines.append("  JointsInvolvedCount:")
+    _joint_map(lines, "    ", {a: (1 if a in p.joints_involved else 0) for a in actuators}, as_list=False)
+    pos_key = "JointStates" if p.type == "pinchLoose" else "JointPos"
+    for k, st in enumerate(p.states, start=1):
+        lines.append(f"  ActionState_{k}:")
+        lines.append(f"    {pos_key}:")
+        _joint_map(lines, "      ", st.as_dict(actuators), as_list=True)
+        _optional(lines, "    ", st.optional)
+    return "\n".join(lines)
+
+
+def emit_file(prims: Sequence[Primitive], actuators: Sequence[str]) -> str:
+    """A whole ROSEE file for one action: entries sorted by key, separated by a blank line."""
+    def k(p: Primitive) -> tuple[str, ...]:
+        return (p.key,) if isinstance(p.key, str) else tuple(p.key)
+
+    return "\n\n".join(emit_entry(p, actuators) for p in sorted(prims, key=k)) + "\n"
+
+
+def emit_files(pset: PrimitiveSet) -> dict[str, str]:
+    """File name (e.g. `trig.yaml`) → text, one per non-empty action, in listing order."""
+    out: dict[str, str] = {}
+    for action in sorted(pset.actions(), key=lambda a: sort_key(pset.of_type(a)[0])):
+        out[f"{action}.yaml"] = emit_file(pset.of_type(action), pset.actuators)
+    return out
+
+
+def check_writable_dir(out_dir: Path) -> None:
+    """Fail early (exit 2, nothing written) when `out_dir/primitives` cannot be created or written."""
+    prim = out_dir / "primitives"
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError.at(out_dir, None, "output path exists and is not a directory", "give a directory")
+    try:
+        prim.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=prim)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise InputError.at(
+            out_dir, None, f"output directory is not writable: {exc.strerror}", "choose a writable -o DIR"
+        ) from None
+
+
+def write_rosee_dir(pset: PrimitiveSet, out_dir: str | os.PathLike[str], run_info: Mapping[str, Any]) -> list[Path]:
+    """Write `<out>/primitives/<type>.yaml` and `<out>/eegrasp-run.json` atomically; drop stale files.
+
+    All texts are rendered first, so a failure leaves the directory untouched; each file is then
+    replaced atomically and primitive files from earlier runs that this run did not produce are
+    removed.
+    """
+    from eegrasp.jsonio import dumps, write_atomic
+
+    out = Path(out_dir)
+    check_writable_dir(out)
+    files = emit_files(pset)
+    run_text = dumps(dict(run_info)) + "\n"
+    prim = out / "primitives"
+    written = []
+    for name, text in files.items():
+        write_atomic(prim / name, text)
+        written.append(prim / name)
+    for old in sorted(prim.iterdir()):
+        if _FILE_RE.match(old.name) and old.name not in files:
+            old.unlink()
+    write_atomic(out / "eegrasp-run.json", run_text)
+    written.append(out / "eegrasp-run.json")
+    return written
+
+
+# ------------------------------------------------------------------------------------- reader
+class RoseeLoader(yaml.SafeLoader):
+    """SafeLoader that accepts sequence keys (`[a, b]:` and `? [a, b]`) as tuples."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        """Like SafeLoader's, with list keys turned into tuples (deeply)."""
+        if not isinstance(node, yaml.MappingNode):
+            raise yaml.constructor.ConstructorError(None, None, "expected a mapping", node.start_mark)
+        self.flatten_mapping(node)
+        out: dict[Any, Any] = {}
+        for key_node, value_node in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if isinstance(key, list):
+                key = _tuplify(key)
+            value = self.construct_object(value_node, deep=deep)
+            out[key] = value
+        return out
+
+
+RoseeLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, RoseeLoader.construct_mapping  # type: ignore[arg-type]
+)
+
+
+def _tuplify(v: Any) -> Any:
+    """Lists → tuples, recursively (hashable keys)."""
+    return tuple(_tuplify(x) for x in v) if isinstance(v, list) else v
+
+
+def load_yaml_text(text: str, source: str = "<yaml>") -> Any:
+    """Parse ROSEE YAML text; a syntax error becomes one InputError line naming the place."""
+    try:
+        return yaml.load(text, Loader=RoseeLoader)  # noqa: S506 - SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError.at(source, where, f"malformed YAML: {problem}", "fix or regenerate the file") from None
+
+
+def _num(v: Any, src: str, place: str) -> float:
+    """A number from a one-element list or a scalar."""
+    if isinstance(v, (list, tuple)):
+        if len(v) != 1:
+            raise InputError.at(src, place, f"expected a one-element list, got {len(v)} values",
+                                "write e.g. [0.5]")
+        v = v[0]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError.at(src, place, f"expected a number, got {v!r}", "write a number")
+    if not math.isfinite(float(v)):
+        raise InputError.at(src, place, "non-finite number", "write a finite number")
+    return float(v)
+
+
+def _positions(m: Any, actuators: Sequence[str], src: str, place: str) -> tuple[float, ...]:
+    """A joint map → positions in actuator order; every actuator must be present, no others."""
+    if not isinstance(m, Mapping):
+        raise InputError.at(src, place, "expected a joint → [value] mapping", "regenerate the file")
+    unknown = sorted(str(k) for k in m if k not in actuators)
+    if unknown:
+        raise InputError.at(src, place, f"joint {unknown[0]!r} is not an actuator of this hand",
+                            f"use primitives of this hand (actuators: {', '.join(actuators)})")
+    missing = [a for a in actuators if a not in m]
+    if missing:
+        raise InputError.at(src, place, f"actuator {missing[0]!r} is missing", "regenerate the file for this hand")
+    return tuple(_num(m[a], src, f"{place}.{a}") for a in actuators)
+
+
+def parse_entries(
+    data: Any, actuators: Sequence[str], src: str, finger_names: Iterable[str] | None = None
+) -> list[Primitive]:
+    """The primitives of one parsed ROSEE file (any type); errors name the file and entry."""
+    import numpy as np
+
+    if not isinstance(data, Mapping) or not data:
+        raise InputError.at(src, None, "expected a non-empty mapping of primitives", "regenerate the file")
+    fingers_ok = set(finger_names) if finger_names is not None else None
+    out: list[Primitive] = []
+    for key, entry in data.items():
+        place = str(list(key) if isinstance(key, tuple) else key)
+        if not isinstance(entry, Mapping):
+            raise InputError.at(src, place, "entry is not a mapping", "regenerate the file")
+        action = entry.get("ActionName")
+        if not isinstance(action, str) or base_type(action) not in PRIMITIVE_TYPES:
+            raise InputError.at(src, f"{place}.ActionName", f"unknown action {action!r}",
+                                "use one of " + ", ".join(PRIMITIVE_TYPES))
+        ptype = entry.get("PrimitiveType")
+        if ptype is not None and ptype != type_number(action):
+            raise InputError.at(src, f"{place}.PrimitiveType", f"{ptype!r} does not match {action}",
+                                f"write {type_number(action)}")
+        if base_type(action) == "singleJointMultipleTips":
+            if not isinstance(key, str) or key not in actuators:
+                raise InputError.at(src, place, "SJMT key must be an actuator of this hand", "regenerate the file")
+            fingers = entry.get("FingersInvolved")
+            if not isinstance(fingers, (list, tuple)) or not all(isinstance(f, str) for f in fingers):
+                raise InputError.at(src, f"{place}.FingersInvolved", "expected a list of finger names",
+                                    "regenerate the file")
+            states = []
+            for label in ("JointPosFurther", "JointPosNearer"):
+                if label not in entry:
+                    raise InputError.at(src, f"{place}.{label}", "missing", "regenerate the file")
+                states.append(State(np.array(_positions(entry[label], actuators, src, f"{place}.{label}")),
+                                    label=label))
+            involved: tuple[str, ...] = (key,)
+            prim_key: str | tuple[str, ...] = key
+        else:
+            fingers = list(key) if isinstance(key, tuple) else [key]
+            if not all(isinstance(f, str) for f in fingers):
+                raise InputError.at(src, place, "key must be finger names", "regenerate the file")
+            jic = entry.get("JointsInvolvedCount")
+            if not isinstance(jic, Mapping):
+                raise InputError.at(src, f"{place}.JointsInvolvedCount", "missing or not a mapping",
+                                    "regenerate the file")
+            for j in jic:
+                if j not in actuators:
+                    raise InputError.at(src, f"{place}.JointsInvolvedCount", f"joint {j!r} is not an actuator "
+                                        "of this hand", "use primitives of this hand")
+            involved = tuple(a for a in actuators if jic.get(a, 0))
+            nums = sorted(
+                (int(k.rpartition("_")[2]), k) for k in entry
+                if isinstance(k, str) and k.startswith("ActionState_") and k.rpartition("_")[2].isdigit()
+            )
+            if not nums:
+                raise InputError.at(src, place, "no ActionState_1", "regenerate the file")
+            states = []
+            for _, sk in nums:
+                st = entry[sk]
+                if not isinstance(st, Mapping):
+                    raise InputError.at(src, f"{place}.{sk}", "not a mapping", "regenerate the file")
+                pos = st.get("JointPos", st.get("JointStates"))
+                if pos is None:
+                    raise InputError.at(src, f"{place}.{sk}", "no JointPos/JointStates", "regenerate the file")
+                opt = st.get("Optional") or {}
+                if not isinstance(opt, Mapping):
+                    raise InputError.at(src, f"{place}.{sk}.Optional", "not a mapping", "regenerate the file")
+                states.append(State(np.array(_positions(pos, actuators, src, f"{place}.{sk}")),
+                                    optional=_plain(opt)))
+            prim_key = tuple(sorted(fingers))
+        if fingers_ok is not None:
+            bad = [f for f in fingers if f not in fingers_ok]
+            if bad:
+                raise InputError.at(src, place, f"finger {bad[0]!r} is not a finger of this hand",
+                                    f"use primitives of this hand (fingers: {', '.join(sorted(fingers_ok))})")
+        out.append(make_primitive(action, prim_key, fingers, involved, states))
+    return out
+
+
+def _plain(v: Any) -> Any:
+    """Tuples back to lists inside Optional data (so it re-emits as flow lists)."""
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def read_rosee_dir(
+    path: str | os.PathLike[str], actuators: Sequence[str], finger_names: Iterable[str] | None = None
+) -> list[Primitive]:
+    """Every primitive in a ROSEE folder (`DIR/primitives/*.yaml` or `DIR/*.yaml`), sorted."""
+    from eegrasp.hand.files import read_text
+
+    root = Path(path)
+    folder = root / "primitives" if (root / "primitives").is_dir() else root
+    files = sorted(p for p in folder.iterdir() if p.suffix in (".yaml", ".yml") and p.is_file())
+    if not files:
+        raise InputError.at(root, None, "no ROSEE primitive files (*.yaml) found",
+                            "give the folder that holds primitives/<type>.yaml")
+    fingers = list(finger_names) if finger_names is not None else None
+    prims: list[Primitive] = []
+    for f in files:
+        data = load_yaml_text(read_text(f, "ROSEE primitive file"), str(f))
+        prims.extend(parse_entries(data, actuators, str(f), fingers))
+    return sorted(prims, key=sort_key)
