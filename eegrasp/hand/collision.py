@@ -68,11 +68,15 @@ def _bvh(vertices: np.ndarray, faces: np.ndarray) -> Any:
 _HULL_CACHE: dict[bytes, tuple[Any, Any | None, np.ndarray]] = {}
 
 
-def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | None, np.ndarray]:
-    """Convex hull (coal Convex), BVH if concave, and hull vertices; cached by mesh content."""
-    import hashlib
+def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Signed volume of a closed, outward-wound triangle mesh (divergence theorem)."""
+    v = np.asarray(vertices, dtype=float)[np.asarray(faces, dtype=int)]
+    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
 
-    import trimesh
+
+def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | None, np.ndarray]:
+    """Convex hull (coal Convex via qhull), BVH if concave, and hull points; cached by mesh content."""
+    import hashlib
 
     v = np.ascontiguousarray(vertices, dtype=float)
     f = np.ascontiguousarray(faces, dtype=np.int64)
@@ -80,17 +84,14 @@ def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | Non
     hit = _HULL_CACHE.get(key)
     if hit is not None:
         return hit
-    mesh = trimesh.Trimesh(v, f, process=False)
-    hull = mesh.convex_hull
-    hv = np.asarray(hull.vertices, dtype=float)
-    g = _bvh(hv, np.asarray(hull.faces))
-    g.buildConvexHull(True, "Qt")
-    convex = g.convex
-    concave = True
-    if mesh.is_watertight and hull.volume > 0:
-        concave = abs(mesh.volume) < CONVEX_VOLUME_RATIO * hull.volume
-    bvh = _bvh(v, f) if concave else None
-    out = (convex, bvh, hv)
+    bvh = _bvh(v, f)
+    bvh.buildConvexHull(True, "Qt")
+    convex = bvh.convex
+    hv = np.array([convex.points(i) for i in range(convex.num_points)], dtype=float).reshape(-1, 3)
+    hull_volume = float(convex.computeVolume())
+    volume = abs(mesh_volume(v, f))
+    concave = not (hull_volume > 0 and volume >= CONVEX_VOLUME_RATIO * hull_volume)
+    out = (convex, bvh if concave else None, hv)
     _HULL_CACHE[key] = out
     return out
 
@@ -123,6 +124,26 @@ def make_solid(shape: Any) -> _Solid:
     return _Solid(origin=origin, convex=geom, bvh=bvh, points=pts_link)
 
 
+def obb_overlap(Ra: np.ndarray, ca: np.ndarray, ea: np.ndarray,
+                Rb: np.ndarray, cb: np.ndarray, eb: np.ndarray) -> np.ndarray:
+    """(M,) bool: oriented boxes (axes R (M,3,3) columns, centre c (M,3), half-extents e (M,3))
+    overlap, by the 15-axis separating-axis test (Gottschalk), vectorised over M."""
+    R = np.einsum("mki,mkj->mij", Ra, Rb)  # B's axes in A's frame
+    t = np.einsum("mki,mk->mi", Ra, cb - ca)
+    A = np.abs(R) + 1e-12
+    sep = np.any(np.abs(t) > ea + np.einsum("mij,mj->mi", A, eb), axis=1)
+    tb = np.einsum("mi,mij->mj", t, R)
+    sep |= np.any(np.abs(tb) > np.einsum("mi,mij->mj", ea, A) + eb, axis=1)
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            ra = ea[:, i1] * A[:, i2, j] + ea[:, i2] * A[:, i1, j]
+            rb = eb[:, j1] * A[:, i, j2] + eb[:, j2] * A[:, i, j1]
+            sep |= np.abs(t[:, i2] * R[:, i1, j] - t[:, i1] * R[:, i2, j]) > ra + rb
+    return ~sep
+
+
 def _transform(T: np.ndarray) -> Any:
     """numpy 4×4 → coal Transform3s."""
     return _coal().Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
@@ -151,6 +172,9 @@ class TipCollider:
             radii.append(float(np.linalg.norm(pts - c, axis=1).max()) * (1 + 1e-9) + 1e-12)
         self.centres = np.array(centres)  # (L, 3) in each link's frame
         self.radii = np.array(radii)  # (L,)
+        boxes = [np.concatenate([s.points for s in solids]) for solids in self.solids]
+        self.box_centres = np.array([(b.min(axis=0) + b.max(axis=0)) / 2 for b in boxes])  # (L, 3)
+        self.box_half = np.array([(b.max(axis=0) - b.min(axis=0)) / 2 * (1 + 1e-9) + 1e-12 for b in boxes])
         coal = _coal()
         self._req = coal.CollisionRequest()
         self._req.enable_contact = True
@@ -162,12 +186,25 @@ class TipCollider:
         self.narrow_calls = 0
 
     # --------------------------------------------------------------------------- broad phase
-    def broad_phase(self, poses: np.ndarray, pairs: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """(N, P) bool: the bounding spheres of each pair (i, j) overlap (within `margin`)."""
+    def broad_phase(self, poses: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """(N, P) bool: bounding spheres overlap and then the link-frame bounding boxes (OBBs) overlap.
+
+        Conservative: a pair that can touch is never pruned. Both tests are vectorised numpy.
+        """
         pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+        n, npairs = poses.shape[0], len(pairs)
         c = np.einsum("nlij,lj->nli", poses[:, :, :3, :3], self.centres) + poses[:, :, :3, 3]
         d = np.linalg.norm(c[:, pairs[:, 0]] - c[:, pairs[:, 1]], axis=-1)
-        return d <= self.radii[pairs[:, 0]] + self.radii[pairs[:, 1]] + margin
+        mask = d <= self.radii[pairs[:, 0]] + self.radii[pairs[:, 1]]
+        rows, cols = np.nonzero(mask)
+        if len(rows):
+            i, j = pairs[cols, 0], pairs[cols, 1]
+            Ra, Rb = poses[rows, i, :3, :3], poses[rows, j, :3, :3]
+            ca = np.einsum("mij,mj->mi", Ra, self.box_centres[i]) + poses[rows, i, :3, 3]
+            cb = np.einsum("mij,mj->mi", Rb, self.box_centres[j]) + poses[rows, j, :3, 3]
+            mask[rows, cols] = obb_overlap(Ra, ca, self.box_half[i], Rb, cb, self.box_half[j])
+        assert mask.shape == (n, npairs)
+        return mask
 
     # -------------------------------------------------------------------------- narrow phase
     def collides(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> bool:

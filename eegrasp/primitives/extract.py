@@ -109,6 +109,7 @@ class _Ctx:
         self.hi = np.asarray(hand.actuator_upper, dtype=float)
         self.aidx = hand.actuator_index
         self.tip_ids = np.array([hand.link_index[t] for t in self.tips], dtype=int)
+        self.fk = TipFK(hand, self.tips)
         self.collider = TipCollider(self.tips, hand.collision)
         self.fjoints = [np.array([self.aidx[a] for a in self.tm.joints_of(f)], dtype=int) for f in self.fingers]
         self.pairs = list(itertools.combinations(range(self.nf), 2))
@@ -123,11 +124,11 @@ class _Ctx:
             self.progress(stage, done, total)
 
     def tip_poses(self, Q: np.ndarray) -> np.ndarray:
-        """(N, nf, 4, 4) tip link poses (FK batched over all rows)."""
+        """(N, nf, 4, 4) tip link poses (FK batched over all rows, only the joints above the tips)."""
         self.samples += len(Q)
         if len(Q) == 0:
             return np.zeros((0, self.nf, 4, 4))
-        return self.hand.fk(Q)[:, self.tip_ids]
+        return self.fk.poses(self.hand.joint_positions(Q))
 
     def keep_cols(self, q: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Rest pose with `cols` taken from q (joints that cannot affect the contact go to rest)."""
@@ -140,6 +141,36 @@ class _Ctx:
         if len(cols) == 0 or len(cols) > self.s.grid_max_dof:
             return np.zeros((0, self.na))
         return grid(self.rest, lo, hi, cols.tolist(), self.s.grid_points)
+
+
+class TipFK:
+    """Batched forward kinematics of a few links only: the joints on their root paths, in order."""
+
+    def __init__(self, hand: Any, links: Sequence[str]) -> None:
+        self.links = tuple(links)
+        plan = sorted({i for ln in self.links for i in hand.path_joints(ln)})
+        self.steps = [(i, hand.joints[i]) for i in plan]
+        self.root = hand.root
+
+    def poses(self, q: np.ndarray) -> np.ndarray:
+        """Joint positions (N, nj) → (N, len(links), 4, 4) root-frame poses of the links."""
+        from eegrasp.hand.model import _rotations
+
+        n = q.shape[0]
+        eye = np.broadcast_to(np.eye(4), (n, 4, 4))
+        pose: dict[str, np.ndarray] = {self.root: eye}
+        for i, j in self.steps:
+            base = pose[j.parent] @ j.origin
+            if j.type == "fixed":
+                pose[j.child] = base
+                continue
+            out = base.copy()
+            if j.type == "prismatic":
+                out[:, :3, 3] += (base[:, :3, :3] @ j.axis) * q[:, i, None]
+            else:
+                out[:, :3, :3] = base[:, :3, :3] @ _rotations(j.axis, q[:, i])
+            pose[j.child] = out
+        return np.stack([pose[ln] if ln in pose else eye for ln in self.links], axis=1)
 
 
 class _WholeFinger:

@@ -219,7 +219,7 @@ def _tuplify(v: Any) -> Any:
 def load_yaml_text(text: str, source: str = "<yaml>") -> Any:
     """Parse ROSEE YAML text; a syntax error becomes one InputError line naming the place."""
     try:
-        return yaml.load(text, Loader=RoseeLoader)  # noqa: S506 - SafeLoader subclass
+        return yaml.load(text, Loader=RoseeLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else None
