@@ -87,7 +87,7 @@ def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | Non
     bvh = _bvh(v, f)
     bvh.buildConvexHull(True, "Qt")
     convex = bvh.convex
-    hv = np.array([convex.points(i) for i in range(convex.num_points)], dtype=float).reshape(-1, 3)
+    hv = np.array(convex.points(), dtype=float).reshape(-1, 3)
     hull_volume = float(convex.computeVolume())
     volume = abs(mesh_volume(v, f))
     concave = not (hull_volume > 0 and volume >= CONVEX_VOLUME_RATIO * hull_volume)

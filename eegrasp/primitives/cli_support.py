@@ -54,7 +54,7 @@ def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None,
                 collision: bool, quiet: bool, settings: dict[str, Any]) -> None:
     """Run `eegrasp extract` end to end (see docs/extract.md)."""
     from eegrasp.hand import load_hand
-    from eegrasp.primitives.extract import ExtractSettings, extract_primitives
+    from eegrasp.primitives.extract import ExtractSettings, extract_primitives, validate_hand
     from eegrasp.primitives.io import dumps_set
     from eegrasp.primitives.rosee import check_writable_dir, write_rosee_dir
 
@@ -68,7 +68,8 @@ def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None,
     hand = load_hand(profile, srdf=srdf, packages=packages, collision=collision)
     for w in hand.warnings:
         sys.stderr.write(f"eegrasp: warning: {w}\n")
-    if quiet:
+    validate_hand(hand, s)
+    if quiet or not sys.stderr.isatty():
         pset = extract_primitives(hand, s)
     else:
         bar = _Bar()

@@ -398,10 +398,8 @@ def possible_types(n_fingers: int, collision: bool) -> list[str]:
     return out
 
 
-def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
-                       progress: Progress | None = None) -> PrimitiveSet:
-    """Find every primitive of `hand` (rules + seeded collision sampling); see docs/extract.md."""
-    s = settings or ExtractSettings()
+def validate_hand(hand: Any, s: ExtractSettings) -> bool:
+    """Check settings and hand before any work (exit 2); returns whether pinches will be searched."""
     s.validate()
     src = getattr(hand, "source", None) or getattr(hand, "name", "<hand>")
     if not hand.fingers:
@@ -413,6 +411,14 @@ def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
             if not hand.collision.get(f.tip):
                 raise InputError.at(src, f"finger {f.name}", f"fingertip {f.tip} has no collision geometry",
                                     "add a <collision> element to the tip link, or run with --no-collision")
+    return collision
+
+
+def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
+                       progress: Progress | None = None) -> PrimitiveSet:
+    """Find every primitive of `hand` (rules + seeded collision sampling); see docs/extract.md."""
+    s = settings or ExtractSettings()
+    collision = validate_hand(hand, s)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     warnings: list[str] = []

@@ -90,7 +90,7 @@ def make_primitive(
     states: Sequence[State],
 ) -> Primitive:
     """Build a Primitive; its vector is the first state's positions (SJMT: JointPosFurther)."""
-    key = key if isinstance(key, str) else tuple(key)
+    key = key if isinstance(key, str) else tuple(sorted(key))
     return Primitive(
         id=make_id(action, key),
         type=action,

@@ -146,13 +146,22 @@ def emit_files(pset: PrimitiveSet) -> dict[str, str]:
 
 
 def check_writable_dir(out_dir: Path) -> None:
-    """Fail early (exit 2, nothing written) when `out_dir/primitives` cannot be created or written."""
-    prim = out_dir / "primitives"
+    """Fail early (exit 2) when `out_dir/primitives` could not be created and written; creates nothing.
+
+    Probes the nearest existing ancestor with a temporary file, so a failed run leaves no trace.
+    """
+    out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError.at(out_dir, None, "output path exists and is not a directory", "give a directory")
+    probe = out_dir / "primitives"
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError.at(out_dir, None, f"{probe} is not a directory", "choose a writable -o DIR")
     try:
-        prim.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=prim)
+        fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=probe)
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
@@ -175,6 +184,10 @@ def write_rosee_dir(pset: PrimitiveSet, out_dir: str | os.PathLike[str], run_inf
     files = emit_files(pset)
     run_text = dumps(dict(run_info)) + "\n"
     prim = out / "primitives"
+    try:
+        prim.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError.at(out, None, f"cannot create {prim}: {exc.strerror}", "choose a writable -o DIR") from None
     written = []
     for name, text in files.items():
         write_atomic(prim / name, text)
