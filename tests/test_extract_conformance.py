@@ -243,3 +243,80 @@ def test_no_collision_mode(rosee: Path) -> None:
     ps = extract_primitives(_hand("heri_II", collision=False), ExtractSettings(collision=False))
     assert [p.type for p in ps.available] == ["trig"] * 4
     assert "pinchTight" not in ps.empty_types  # not attempted, so not reported empty
+
+
+def _rect_distance_2d(A: np.ndarray, B: np.ndarray) -> float:
+    """Distance between two disjoint convex polygons (vertices, any order): min vertex–edge distance."""
+    from scipy.spatial import ConvexHull
+
+    def edges(P):
+        h = P[ConvexHull(P).vertices]
+        return list(zip(h, np.roll(h, -1, axis=0), strict=True))
+
+    def pt_seg(p, a, b):
+        t = np.clip(np.dot(p - a, b - a) / np.dot(b - a, b - a), 0, 1)
+        return float(np.linalg.norm(p - (a + t * (b - a))))
+
+    return min(min(pt_seg(p, a, b) for p in A for a, b in edges(B)),
+               min(pt_seg(p, a, b) for p in B for a, b in edges(A)))
+
+
+def test_two_finger_mimic_surface_distance(rosee: Path) -> None:
+    """--loose-distance surface: nearest state x = 0.5, distance = the planar box–box gap computed by hand."""
+    from eegrasp.primitives import ExtractSettings, extract_primitives
+
+    hand = _hand("two_finger_mimic")
+    ps = extract_primitives(hand, ExtractSettings(loose_distance="surface", samples_tight=500, samples_loose=500,
+                                                  samples_loose_distance=500))
+    (pl,) = ps.of_type("pinchLoose")
+    assert float(pl.states[0].positions[0]) == 0.5
+    corners = []
+    poses = hand.fk(np.array([[0.5]]))[0]
+    for f in hand.fingers:
+        (box,) = hand.collision[f.tip]
+        h = np.array(box.size) / 2
+        c = np.array([[sx * h[0], sy * h[1], sz * h[2], 1] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        w = (poses[hand.link_index[f.tip]] @ box.origin @ c.T).T[:, :3]
+        assert np.allclose(np.abs(w[:, 2]), 0.05)  # both boxes span the same z slab: the gap is planar
+        corners.append(w[:, :2])
+    expected = _rect_distance_2d(*corners)
+    assert pl.states[0].optional["distance"] == pytest.approx(expected, abs=1e-9)
+    assert 0 < expected < 0.7736
+
+
+def test_whole_finger_filter(rosee: Path) -> None:
+    """--whole-finger: stored two_finger pinch states have no finger–finger link penetration but the tips."""
+    from eegrasp.hand.collision import TipCollider
+    from eegrasp.primitives import ExtractSettings, extract_primitives
+
+    hand = _hand("two_finger")
+    ps = extract_primitives(hand, ExtractSettings(whole_finger=True, samples_tight=2000))
+    (pt,) = ps.of_type("pinchTight")
+    links = ["left_finger", "left_fingertip", "right_finger", "right_fingertip"]
+    col = TipCollider(links, hand.collision)
+    for s in pt.states:
+        P = hand.fk(s.positions[None, :])[0]
+        T = [P[hand.link_index[ln]] for ln in links]
+        assert col.collides(1, 3, T[1], T[3])  # the pinch itself
+        for i, j in ((0, 2), (0, 3), (1, 2)):
+            assert not col.collides(i, j, T[i], T[j]), (links[i], links[j])
+
+
+def test_schunk_properties_and_non_strict(rosee: Path) -> None:
+    """Schunk SVH: suite properties hold; non-strict MultiPinch keys ⊇ strict keys (same samples)."""
+    from eegrasp.primitives import ExtractSettings, extract_primitives
+
+    hand = _hand("schunk")
+    small = dict(samples_tight=1500, samples_loose=1000, samples_loose_distance=1000)
+    strict = extract_primitives(hand, ExtractSettings(**small))
+    loose = extract_primitives(hand, ExtractSettings(strict=False, **small))
+    sk = {p.id for p in strict.available if p.type.startswith("multiplePinchTight")}
+    nk = {p.id for p in loose.available if p.type.startswith("multiplePinchTight")}
+    assert sk and sk <= nk
+    assert {p.key for p in strict.of_type("pinchTight")}.isdisjoint({p.key for p in strict.of_type("pinchLoose")})
+    for p in strict.available:
+        if p.type.startswith("multiplePinchTight"):
+            n = int(p.type.rpartition("_")[2])
+            assert len(p.fingers) == n and len(p.states) <= 3
+            d = [s.optional["DepthSum"] for s in p.states]
+            assert d == sorted(d)

@@ -245,6 +245,19 @@ class TipCollider:
                     best = Contact(max(depth, 0.0), tuple(float(v) for v in n), tuple(float(v) for v in p))
         return best
 
+    def hull_distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:
+        """Distance (m) between the convex hulls/primitives: a lower bound of `surface_distance`."""
+        coal = _coal()
+        best = math.inf
+        for a in self.solids[i]:
+            ta = _transform(Ti @ a.origin)
+            for b in self.solids[j]:
+                self.narrow_calls += 1
+                res = coal.DistanceResult()
+                d = float(coal.distance(a.convex, ta, b.convex, _transform(Tj @ b.origin), self._dreq, res))
+                best = min(best, max(d, 0.0))
+        return best
+
     def surface_distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:
         """Minimum distance (m) between the surfaces of links i and j; 0 when they touch."""
         coal = _coal()

@@ -174,38 +174,69 @@ class TipFK:
 
 
 class _WholeFinger:
-    """Optional whole-finger filter: reject a pinch state in which other links of its fingers collide."""
+    """Optional whole-finger filter: reject a pinch state in which any link of an involved finger
+    penetrates another finger's link (other than the intended tip–tip contacts).
+
+    Links shared by all fingers (the palm) are ignored; so are pairs within one finger (neighbouring
+    phalanges touch at their joints). Fingers not in the pinch stay at rest and are checked too.
+    """
+
+    CHUNK = 64
 
     def __init__(self, hand: Any, ctx: _Ctx) -> None:
         from eegrasp.hand.collision import TipCollider
 
         self.hand = hand
-        per_finger: list[list[str]] = []
-        for f in hand.fingers:
-            per_finger.append([ln for ln in f.links if hand.collision.get(ln)])
-        shared = set.intersection(*(set(x) for x in per_finger)) if per_finger else set()
-        self.links = sorted({ln for x in per_finger for ln in x if ln not in shared},
-                            key=lambda ln: hand.link_index[ln])
+        per_finger = [[ln for ln in f.links if hand.collision.get(ln)] for f in hand.fingers]
+        count: dict[str, int] = {}
+        for x in per_finger:
+            for ln in set(x):
+                count[ln] = count.get(ln, 0) + 1
+        owner: dict[str, int] = {}
+        for k, x in enumerate(per_finger):
+            for ln in x:
+                if count[ln] == 1:
+                    owner[ln] = k
+        self.links = sorted(owner, key=lambda ln: hand.link_index[ln])
+        self.owner = np.array([owner[ln] for ln in self.links], dtype=int)
         self.collider = TipCollider(self.links, hand.collision) if self.links else None
-        self.fl = [[self.links.index(ln) for ln in x if ln not in shared] for x in per_finger]
-        self.tip_local = [self.links.index(f.tip) if f.tip in self.links else -1 for f in hand.fingers]
-        self.lids = np.array([hand.link_index[ln] for ln in self.links], dtype=int)
+        self.is_tip = np.array([ln == hand.fingers[owner[ln]].tip for ln in self.links], dtype=bool)
+        self.fk = TipFK(hand, self.links) if self.links else None
 
-    def ok(self, q: np.ndarray, fingers: Sequence[int]) -> bool:
-        """True when no link pair of two different involved fingers collides, tip–tip excepted."""
-        if self.collider is None:
-            return True
-        poses = self.hand.fk(q[None, :])[:, self.lids]
-        for a, b in itertools.combinations(fingers, 2):
-            for i in self.fl[a]:
-                for j in self.fl[b]:
-                    if i == self.tip_local[a] and j == self.tip_local[b]:
-                        continue
-                    if not self.collider.broad_phase(poses, np.array([[i, j]]))[0, 0]:
-                        continue
-                    if self.collider.collides(i, j, poses[0, i], poses[0, j]):
-                        return False
-        return True
+    def _pairs(self, fingers: Sequence[int]) -> np.ndarray:
+        """Link index pairs to check for a pinch of `fingers`."""
+        inv = set(fingers)
+        out = []
+        for x, y in itertools.combinations(range(len(self.links)), 2):
+            fx, fy = self.owner[x], self.owner[y]
+            if fx == fy or (fx not in inv and fy not in inv):
+                continue
+            if fx in inv and fy in inv and self.is_tip[x] and self.is_tip[y]:
+                continue  # the intended contact
+            out.append((x, y))
+        return np.array(out, dtype=int).reshape(-1, 2)
+
+    def first_ok(self, ranked: list[_Cand], fingers: Sequence[int], keep: int) -> list[_Cand]:
+        """The first `keep` candidates (rank order) with no other link–link penetration."""
+        if self.collider is None or self.fk is None:
+            return ranked[:keep]
+        pairs = self._pairs(fingers)
+        if len(pairs) == 0:
+            return ranked[:keep]
+        out: list[_Cand] = []
+        for start in range(0, len(ranked), self.CHUNK):
+            chunk = ranked[start:start + self.CHUNK]
+            Q = np.stack([c.q for c in chunk])
+            poses = self.fk.poses(self.hand.joint_positions(Q))
+            mask = self.collider.broad_phase(poses, pairs)
+            for k, c in enumerate(chunk):
+                clash = any(self.collider.collides(int(x), int(y), poses[k, x], poses[k, y])
+                            for x, y in pairs[mask[k]].tolist())
+                if not clash:
+                    out.append(c)
+                    if len(out) == keep:
+                        return out
+        return out
 
 
 def _check_pairs(ctx: _Ctx, poses: np.ndarray, pairs: Sequence[tuple[int, int]], depth: bool,
@@ -268,7 +299,7 @@ def _filtered(ctx: _Ctx, cands: list[_Cand], fingers: Sequence[int], descending:
     if ctx.whole is None:
         return _select(cands, descending)
     ranked = _select(cands, descending, keep=len(cands))
-    return [c for c in ranked if ctx.whole.ok(c.q, fingers)][:KEEP]
+    return ctx.whole.first_ok(ranked, fingers, KEEP)
 
 
 def _pinch(action: str, ctx: _Ctx, fidx: Sequence[int], cols: np.ndarray, chosen: list[_Cand]) -> Primitive:
@@ -319,18 +350,36 @@ def _stage_loose(ctx: _Ctx, tight: set[tuple[int, int]]) -> list[Primitive]:
         Qp = np.concatenate([Qg, Qr])
         P = np.concatenate([poses_g, poses_r]) if len(Qg) else poses_r
         a, b = p
+        cols = ctx.pair_cols[p]
         if s.loose_distance == "origin":
             d = np.linalg.norm(P[:, a, :3, 3] - P[:, b, :3, 3], axis=1)
+            order = np.argsort(d, kind="stable")[: 50 * KEEP].tolist()
+            cands = [_Cand(float(d[n]), n, ctx.keep_cols(Qp[n], cols), {"distance": float(d[n])}) for n in order]
         else:
-            d = np.array([ctx.collider.surface_distance(a, b, P[n, a], P[n, b]) for n in range(len(P))])
-            ctx.narrow_calls = ctx.collider.narrow_calls
-        cols = ctx.pair_cols[p]
-        cands = [_Cand(float(d[n]), n, ctx.keep_cols(Qp[n], cols), {"distance": float(d[n])})
-                 for n in np.argsort(d, kind="stable")[: 50 * KEEP].tolist()]
+            cands = _surface_candidates(ctx, a, b, P, Qp, cols)
         chosen = _select(cands, descending=False)
         prims.append(_pinch("pinchLoose", ctx, p, cols, chosen))
     ctx.tick("PinchLoose", 2, 2)
     return prims
+
+
+def _surface_candidates(ctx: _Ctx, a: int, b: int, P: np.ndarray, Qp: np.ndarray,
+                        cols: np.ndarray) -> list[_Cand]:
+    """Nearest samples by true surface distance, exactly, with few mesh queries (branch and bound).
+
+    The distance between the convex hulls is a lower bound of the surface distance; samples are
+    visited by increasing bound and exact distances computed until the bound exceeds the
+    (KEEP + 5)-th exact value (the margin covers duplicate configurations).
+    """
+    col = ctx.collider
+    lb = np.array([col.hull_distance(a, b, P[n, a], P[n, b]) for n in range(len(P))])
+    exact: list[tuple[float, int]] = []
+    for n in np.argsort(lb, kind="stable").tolist():
+        if len(exact) >= KEEP + 5 and lb[n] > sorted(exact)[KEEP + 4][0]:
+            break
+        exact.append((col.surface_distance(a, b, P[n, a], P[n, b]), n))
+    ctx.narrow_calls = col.narrow_calls
+    return [_Cand(d, n, ctx.keep_cols(Qp[n], cols), {"distance": d}) for d, n in exact]
 
 
 def _connected(n_nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> bool:
