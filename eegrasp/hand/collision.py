@@ -43,8 +43,18 @@ class _Solid:
 
     origin: np.ndarray
     convex: Any
-    bvh: Any | None
+    bvh: Any | None  # OBB triangle BVH (collision queries), None for convex solids
     points: np.ndarray  # (K, 3) points in the link frame bounding the shape (for the broad phase)
+    bvh_dist: Any | None = None  # OBBRSS triangle BVH (distance queries), built on first use
+    mesh: tuple[np.ndarray, np.ndarray] | None = None  # (vertices, faces) of a concave mesh
+
+    def distance_geometry(self) -> Any:
+        """The geometry for exact surface distances: the OBBRSS BVH of a concave mesh, else the convex."""
+        if self.mesh is None:
+            return self.convex
+        if self.bvh_dist is None:
+            self.bvh_dist = _bvh(*self.mesh)
+        return self.bvh_dist
 
 
 def _coal() -> Any:
@@ -54,10 +64,10 @@ def _coal() -> Any:
     return coal
 
 
-def _bvh(vertices: np.ndarray, faces: np.ndarray) -> Any:
-    """A coal OBBRSS triangle BVH."""
+def _bvh(vertices: np.ndarray, faces: np.ndarray, kind: str = "OBBRSS") -> Any:
+    """A coal triangle BVH: OBBRSS (collision and distance) or OBB (collision only, ~30 % faster)."""
     coal = _coal()
-    g = coal.BVHModelOBBRSS()
+    g = coal.BVHModelOBB() if kind == "OBB" else coal.BVHModelOBBRSS()
     g.beginModel(len(faces), len(vertices))
     g.addVertices(np.ascontiguousarray(vertices, dtype=float))
     g.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
@@ -84,7 +94,7 @@ def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | Non
     hit = _HULL_CACHE.get(key)
     if hit is not None:
         return hit
-    bvh = _bvh(v, f)
+    bvh = _bvh(v, f, "OBB")
     bvh.buildConvexHull(True, "Qt")
     convex = bvh.convex
     hv = np.array(convex.points(), dtype=float).reshape(-1, 3)
@@ -121,7 +131,8 @@ def make_solid(shape: Any) -> _Solid:
     else:
         raise ValueError(f"unknown collision shape kind {kind!r}")
     pts_link = pts @ origin[:3, :3].T + origin[:3, 3]
-    return _Solid(origin=origin, convex=geom, bvh=bvh, points=pts_link)
+    mesh = (np.asarray(shape.vertices, float), np.asarray(shape.faces, np.int64)) if bvh is not None else None
+    return _Solid(origin=origin, convex=geom, bvh=bvh, points=pts_link, mesh=mesh)
 
 
 def obb_overlap(Ra: np.ndarray, ca: np.ndarray, ea: np.ndarray,
@@ -267,8 +278,7 @@ class TipCollider:
             for b in self.solids[j]:
                 tb = _transform(Tj @ b.origin)
                 self.narrow_calls += 1
-                ga = a.bvh if a.bvh is not None else a.convex
-                gb = b.bvh if b.bvh is not None else b.convex
+                ga, gb = a.distance_geometry(), b.distance_geometry()
                 res = coal.DistanceResult()
                 d = float(coal.distance(ga, ta, gb, tb, self._dreq, res))
                 best = min(best, max(d, 0.0))
