@@ -139,3 +139,16 @@ def test_progress_and_summary_on_stderr(rosee: Path) -> None:
     assert r.returncode == 0, r.stderr
     json.loads(r.stdout)
     assert "eegrasp: 5 primitives (trig ×4, pinchTight ×1)" in r.stderr
+
+
+def test_json_round_trip_is_identical(rosee: Path, tmp_path: Path) -> None:
+    """load_primitives(JSON) re-serialises to the same bytes (HERI II, with MoveItContact data)."""
+    from eegrasp.hand import load_hand
+    from eegrasp.primitives import dumps_set, load_primitives
+
+    heri = ROSEE_CONFIGS / "urdf" / "heri_II.urdf"
+    out = tmp_path / "h.json"
+    r = run_cli("extract", str(heri), "--package", f"end_effector={ROSEE}", "--quiet", "-o", str(out), *SMALL)
+    assert r.returncode == 0, r.stderr
+    hand = load_hand(heri, packages={"end_effector": ROSEE})
+    assert dumps_set(load_primitives(out, hand)) == out.read_text()

@@ -19,7 +19,7 @@ Model, per tip link:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -220,13 +220,14 @@ class TipCollider:
     # -------------------------------------------------------------------------- narrow phase
     def collides(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> bool:
         """Boolean contact between link i at pose Ti and link j at pose Tj."""
-        return self._contact(i, j, Ti, Tj, want_depth=False) is not None
+        return self.query(i, j, Ti, Tj, want_depth=False) is not None
 
     def contact(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> Contact | None:
         """The deepest contact between link i (pose Ti) and link j (pose Tj), or None."""
-        return self._contact(i, j, Ti, Tj, want_depth=True)
+        return self.query(i, j, Ti, Tj, want_depth=True)
 
-    def _contact(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray, want_depth: bool) -> Contact | None:
+    def query(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray, want_depth: bool) -> Contact | None:
+        """Contact (with depth, normal, point when `want_depth`, else a zero-depth marker) or None."""
         coal = _coal()
         best: Contact | None = None
         for a in self.solids[i]:
@@ -283,21 +284,3 @@ class TipCollider:
                 d = float(coal.distance(ga, ta, gb, tb, self._dreq, res))
                 best = min(best, max(d, 0.0))
         return best
-
-    def pair_contacts(
-        self, poses: np.ndarray, pairs: Iterable[tuple[int, int]], want_depth: bool = True
-    ) -> dict[tuple[int, int], list[tuple[int, Contact]]]:
-        """For every pair, the samples (index, Contact) that collide; broad phase first, vectorised."""
-        pair_arr = np.array(list(pairs), dtype=int).reshape(-1, 2)
-        out: dict[tuple[int, int], list[tuple[int, Contact]]] = {}
-        if len(pair_arr) == 0:
-            return out
-        mask = self.broad_phase(poses, pair_arr)
-        for p, (i, j) in enumerate(pair_arr.tolist()):
-            hits: list[tuple[int, Contact]] = []
-            for n in np.flatnonzero(mask[:, p]).tolist():
-                c = self._contact(i, j, poses[n, i], poses[n, j], want_depth)
-                if c is not None:
-                    hits.append((n, c))
-            out[(i, j)] = hits
-        return out

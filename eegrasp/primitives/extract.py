@@ -253,7 +253,7 @@ def _check_pairs(ctx: _Ctx, poses: np.ndarray, pairs: Sequence[tuple[int, int]],
     for k, (a, b) in enumerate(pairs):
         hits = out[(a, b)]
         for n in np.flatnonzero(mask[:, k]).tolist():
-            c = col._contact(a, b, poses[n, a], poses[n, b], depth)
+            c = col.query(a, b, poses[n, a], poses[n, b], depth)
             if c is not None:
                 hits.append((n, c))
     ctx.narrow_calls = col.narrow_calls

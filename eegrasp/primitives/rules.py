@@ -8,6 +8,7 @@ single-state primitives those define.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -43,40 +44,40 @@ class TipMap:
         return tuple(a for a in self.actuators if self.moved[a] == {tip} and a not in self.continuous)
 
 
-def tip_map(hand: object) -> TipMap:
+def tip_map(hand: Any) -> TipMap:
     """Compute moved(J) for every actuator: tips under J's child and under its mimic cousins' children."""
-    h = hand  # duck-typed eegrasp.hand.Hand
-    tips = tuple(f.tip for f in h.fingers)  # type: ignore[attr-defined]
+    h = hand
+    tips = tuple(f.tip for f in h.fingers)
     tipset = set(tips)
     subtree_tips: dict[str, frozenset[str]] = {}
 
     def under(link: str) -> frozenset[str]:
         if link not in subtree_tips:
-            subtree_tips[link] = frozenset(t for t in h.subtree_links(link) if t in tipset)  # type: ignore[attr-defined]
+            subtree_tips[link] = frozenset(t for t in h.subtree_links(link) if t in tipset)
         return subtree_tips[link]
 
-    moved: dict[str, set[str]] = {a: set() for a in h.actuators}  # type: ignore[attr-defined]
-    for j in h.joints:  # type: ignore[attr-defined]
+    moved: dict[str, set[str]] = {a: set() for a in h.actuators}
+    for j in h.joints:
         if j.type == "fixed" or j.passive:
             continue
-        root = h.mimic_root(j.name)  # type: ignore[attr-defined]
+        root = h.mimic_root(j.name)
         if root is None or root not in moved:
             continue
         moved[root] |= under(j.child)
-    cont = frozenset(a for a in h.actuators if h.joint(a).continuous)  # type: ignore[attr-defined]
+    cont = frozenset(a for a in h.actuators if h.joint(a).continuous)
     return TipMap(
-        actuators=tuple(h.actuators),  # type: ignore[attr-defined]
+        actuators=tuple(h.actuators),
         tips=tips,
-        fingers=tuple(f.name for f in h.fingers),  # type: ignore[attr-defined]
+        fingers=tuple(f.name for f in h.fingers),
         moved={a: frozenset(s) for a, s in moved.items()},
         continuous=cont,
     )
 
 
-def bounds(hand: object) -> tuple[np.ndarray, np.ndarray]:
+def bounds(hand: Any) -> tuple[np.ndarray, np.ndarray]:
     """(bigger, smaller) per actuator: bigger = the bound of larger magnitude, a tie gives lower."""
-    lo = np.asarray(hand.actuator_lower, dtype=float)  # type: ignore[attr-defined]
-    hi = np.asarray(hand.actuator_upper, dtype=float)  # type: ignore[attr-defined]
+    lo = np.asarray(hand.actuator_lower, dtype=float)
+    hi = np.asarray(hand.actuator_upper, dtype=float)
     upper_bigger = np.abs(hi) > np.abs(lo)
     return np.where(upper_bigger, hi, lo), np.where(upper_bigger, lo, hi)
 
@@ -89,11 +90,11 @@ def _state(rest: np.ndarray, idx: dict[str, int], values: dict[str, float], labe
     return State(q, label=label)
 
 
-def kinematic_primitives(hand: object, tm: TipMap | None = None) -> tuple[list[Primitive], list[str]]:
+def kinematic_primitives(hand: Any, tm: TipMap | None = None) -> tuple[list[Primitive], list[str]]:
     """Trig, TipFlex, FingFlex and every SingleJointMultipleTips_N of a hand, plus warnings."""
     h = hand
     tm = tm or tip_map(h)
-    rest = np.asarray(h.actuator_rest, dtype=float)  # type: ignore[attr-defined]
+    rest = np.asarray(h.actuator_rest, dtype=float)
     idx = {a: i for i, a in enumerate(tm.actuators)}
     big, small = bounds(h)
     out: list[Primitive] = []
@@ -109,8 +110,8 @@ def kinematic_primitives(hand: object, tm: TipMap | None = None) -> tuple[list[P
         tip = tm.tip_of(finger)
         # TipFlex: the first qualifying joint walking from the tip to the root
         tipflex = None
-        for ji in reversed(h.path_joints(tip)):  # type: ignore[attr-defined]
-            name = h.joints[ji].name  # type: ignore[attr-defined]
+        for ji in reversed(h.path_joints(tip)):
+            name = h.joints[ji].name
             if name in excl:
                 tipflex = name
                 break
@@ -120,8 +121,8 @@ def kinematic_primitives(hand: object, tm: TipMap | None = None) -> tuple[list[P
         # FingFlex: walk up while the current link does not branch; keep the last qualifying joint
         fingflex = None
         link = tip
-        while len(h.child_joints(link)) < 2:  # type: ignore[attr-defined]
-            pj = h.parent_joint_of(link)  # type: ignore[attr-defined]
+        while len(h.child_joints(link)) < 2:
+            pj = h.parent_joint_of(link)
             if pj is None:
                 break
             if pj.name in excl:

@@ -7,6 +7,7 @@ sample count leaves the other stages' samples unchanged.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -43,15 +44,15 @@ def grid(
     return out
 
 
-def widened_limits(hand: object, actuators: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+def widened_limits(hand: Any, actuators: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     """Copy of the actuator limits with `actuators` widened: revolute → [−π, π] (or wider if already wider); prismatic →
     [lower − range, upper + range] (primitives.md §2 PinchLoose (b), §5)."""
-    lo = np.array(hand.actuator_lower, dtype=float)  # type: ignore[attr-defined]
-    hi = np.array(hand.actuator_upper, dtype=float)  # type: ignore[attr-defined]
-    idx = hand.actuator_index  # type: ignore[attr-defined]
+    lo = np.array(hand.actuator_lower, dtype=float)
+    hi = np.array(hand.actuator_upper, dtype=float)
+    idx = hand.actuator_index
     for a in actuators:
         i = idx[a]
-        j = hand.joint(a)  # type: ignore[attr-defined]
+        j = hand.joint(a)
         if j.type == "prismatic":
             r = hi[i] - lo[i]
             lo[i], hi[i] = lo[i] - r, hi[i] + r
