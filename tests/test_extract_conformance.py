@@ -84,12 +84,12 @@ def test_two_finger(rosee: Path) -> None:
 
 def test_two_finger_collision_rate(rosee: Path) -> None:
     """≈ 6.7 % of uniform two_finger samples make the tips collide (design §6)."""
-    from eegrasp.primitives.extract import ExtractSettings, _check_pairs, _Ctx
+    from eegrasp.primitives.extract import ExtractContext, ExtractSettings, pair_hits
     from eegrasp.primitives.sampling import uniform
 
-    ctx = _Ctx(_hand("two_finger"), ExtractSettings(), None)
+    ctx = ExtractContext(_hand("two_finger"), ExtractSettings(), None)
     Q = uniform(np.random.default_rng(123), ctx.lo, ctx.hi, 6000)
-    hits = _check_pairs(ctx, ctx.tip_poses(Q), [(0, 1)], depth=False)[(0, 1)]
+    hits = pair_hits(ctx, ctx.tip_poses(Q), [(0, 1)], depth=False)[(0, 1)]
     assert 0.058 < len(hits) / len(Q) < 0.076
 
 
@@ -136,13 +136,13 @@ def test_heri_ii(rosee: Path) -> None:
 
 def test_heri_ii_grid_count(rosee: Path) -> None:
     """On a 31×31 grid over motor_finger2 × motor_thumb, 87 of 961 points make LFP2_3 and SFP1_2 collide."""
-    from eegrasp.primitives.extract import ExtractSettings, _check_pairs, _Ctx
+    from eegrasp.primitives.extract import ExtractContext, ExtractSettings, pair_hits
 
-    ctx = _Ctx(_hand("heri_II"), ExtractSettings(), None)
+    ctx = ExtractContext(_hand("heri_II"), ExtractSettings(), None)
     p = (1, 3)
     G = ctx.grid_for(ctx.pair_cols[p], ctx.lo, ctx.hi)
     assert len(G) == 961
-    assert len(_check_pairs(ctx, ctx.tip_poses(G), [p], depth=False)[p]) == 87
+    assert len(pair_hits(ctx, ctx.tip_poses(G), [p], depth=False)[p]) == 87
 
 
 ALL = ("test_ee", "two_finger", "two_finger_mimic", "heri_II")
@@ -181,11 +181,11 @@ def test_suite_properties(rosee: Path, name: str) -> None:
 @pytest.mark.parametrize("name", ALL)
 def test_states_revalidate(rosee: Path, name: str) -> None:
     """Every stored pinch state re-validates: limits, contact and depth, loose distance, no tight touch."""
-    from eegrasp.primitives.extract import ExtractSettings, _Ctx
+    from eegrasp.primitives.extract import ExtractContext, ExtractSettings
 
     hand = _hand(name)
     ps = _extract(name)
-    ctx = _Ctx(hand, ExtractSettings(), None)
+    ctx = ExtractContext(hand, ExtractSettings(), None)
     lo, hi = hand.actuator_lower, hand.actuator_upper
     fidx = {f: i for i, f in enumerate(ctx.fingers)}
     for p in ps.available:
@@ -320,3 +320,27 @@ def test_schunk_properties_and_non_strict(rosee: Path) -> None:
             assert len(p.fingers) == n and len(p.states) <= 3
             d = [s.optional["DepthSum"] for s in p.states]
             assert d == sorted(d)
+
+
+def test_tight_branch_and_bound_equals_exhaustive(rosee: Path) -> None:
+    """HERI II (concave meshes): the bounded search keeps exactly the exhaustive pass's 3 deepest states."""
+    from eegrasp.primitives.extract import ExtractContext, ExtractSettings, _tight_pair
+    from eegrasp.primitives.sampling import uniform
+
+    ctx = ExtractContext(_hand("heri_II"), ExtractSettings(), None)
+    p = (1, 3)
+    Q = np.concatenate([ctx.grid_for(ctx.pair_cols[p], ctx.lo, ctx.hi),
+                        uniform(np.random.default_rng(9), ctx.lo, ctx.hi, 3000)])
+    poses = ctx.tip_poses(Q)
+    rows = np.flatnonzero(ctx.collider.broad_phase(poses, np.array([p]))[:, 0]).tolist()
+    fast = _tight_pair(ctx, p, Q, poses, rows)
+    mesh_fast = ctx.collider.mesh_calls
+    full = []
+    for n in rows:
+        c = ctx.collider.contact(1, 3, poses[n, 1], poses[n, 3])
+        if c is not None:
+            full.append((c.depth, n))
+    assert len(full) > 50
+    best = sorted(full, key=lambda t: (-t[0], t[1]))[:3]
+    assert [(c.quality, c.order) for c in fast] == best
+    assert 10 * mesh_fast < ctx.collider.mesh_calls - mesh_fast  # and it saved most mesh queries

@@ -194,7 +194,8 @@ class TipCollider:
         self._req_bool.enable_contact = False
         self._req_bool.num_max_contacts = 1
         self._dreq = coal.DistanceRequest()
-        self.narrow_calls = 0
+        self.narrow_calls = 0  # convex/primitive queries
+        self.mesh_calls = 0  # triangle (BVH) queries, the expensive ones
 
     # --------------------------------------------------------------------------- broad phase
     def broad_phase(self, poses: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -245,6 +246,7 @@ class TipCollider:
                     ga = a.bvh if a.bvh is not None else a.convex
                     gb = b.bvh if b.bvh is not None else b.convex
                     r2 = coal.CollisionResult()
+                    self.mesh_calls += 1
                     if not coal.collide(ga, ta, gb, tb, self._req_bool, r2):
                         continue
                 if not want_depth:
@@ -268,6 +270,26 @@ class TipCollider:
                 res = coal.DistanceResult()
                 d = float(coal.distance(a.convex, ta, b.convex, _transform(Tj @ b.origin), self._dreq, res))
                 best = min(best, max(d, 0.0))
+        return best
+
+    def needs_mesh_test(self, i: int) -> bool:
+        """True when link i has a concave mesh (its contact needs the triangle test)."""
+        return any(s.bvh is not None for s in self.solids[i])
+
+    def depth_bound(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float | None:
+        """Upper bound of `contact(...).depth`: the deepest convex (hull/primitive) penetration, or
+        None when the convex solids are apart (then there is no contact). Equal to the contact depth
+        when neither link has a concave mesh."""
+        coal = _coal()
+        best: float | None = None
+        for a in self.solids[i]:
+            ta = _transform(Ti @ a.origin)
+            for b in self.solids[j]:
+                self.narrow_calls += 1
+                res = coal.CollisionResult()
+                if coal.collide(a.convex, ta, b.convex, _transform(Tj @ b.origin), self._req, res):
+                    d = max(-float(res.getContact(0).penetration_depth), 0.0)
+                    best = d if best is None else max(best, d)
         return best
 
     def surface_distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:

@@ -90,7 +90,7 @@ def _select(cands: list[_Cand], descending: bool, keep: int = KEEP) -> list[_Can
     return out
 
 
-class _Ctx:
+class ExtractContext:
     """Shared per-run data: hand, tip map, colliders, limits, timings."""
 
     def __init__(self, hand: Any, settings: ExtractSettings, progress: Progress | None) -> None:
@@ -183,7 +183,7 @@ class _WholeFinger:
 
     CHUNK = 64
 
-    def __init__(self, hand: Any, ctx: _Ctx) -> None:
+    def __init__(self, hand: Any, ctx: ExtractContext) -> None:
         from eegrasp.hand.collision import TipCollider
 
         self.hand = hand
@@ -239,7 +239,7 @@ class _WholeFinger:
         return out
 
 
-def _check_pairs(ctx: _Ctx, poses: np.ndarray, pairs: Sequence[tuple[int, int]], depth: bool,
+def pair_hits(ctx: ExtractContext, poses: np.ndarray, pairs: Sequence[tuple[int, int]], depth: bool,
                  rows: np.ndarray | None = None) -> dict[tuple[int, int], list[tuple[int, Any]]]:
     """Colliding (sample, Contact) per pair; rows limits which samples each pair considers."""
     out: dict[tuple[int, int], list[tuple[int, Any]]] = {p: [] for p in pairs}
@@ -260,7 +260,7 @@ def _check_pairs(ctx: _Ctx, poses: np.ndarray, pairs: Sequence[tuple[int, int]],
     return out
 
 
-def _stage_tight(ctx: _Ctx) -> tuple[list[Primitive], set[tuple[int, int]]]:
+def _stage_tight(ctx: ExtractContext) -> tuple[list[Primitive], set[tuple[int, int]]]:
     """PinchTight: grid (small pairs) then random samples; keep the 3 deepest per pair."""
     s = ctx.s
     Qr = uniform(stage_rng(s.seed, "tight"), ctx.lo, ctx.hi, s.samples_tight)
@@ -273,28 +273,63 @@ def _stage_tight(ctx: _Ctx) -> tuple[list[Primitive], set[tuple[int, int]]]:
     rows = np.ones((len(Q), len(ctx.pairs)), dtype=bool)
     rows[:ng] = owner[:, None] == np.arange(len(ctx.pairs))[None, :]
     ctx.tick("PinchTight", 0, len(ctx.pairs))
-    hits = _check_pairs(ctx, poses, ctx.pairs, depth=True, rows=rows)
+    mask = ctx.collider.broad_phase(poses, np.array(ctx.pairs, dtype=int)) & rows
     prims: list[Primitive] = []
     tight: set[tuple[int, int]] = set()
     for k, p in enumerate(ctx.pairs):
         cols = ctx.pair_cols[p]
-        cands = []
-        for n, c in hits[p]:
-            q = ctx.keep_cols(Q[n], cols)
-            opt = {"MoveItContact": {
-                "body_name_1": ctx.tips[p[0]], "body_name_2": ctx.tips[p[1]],
-                "body_type_1": 0, "body_type_2": 0, "depth": c.depth,
-                "normal": list(c.normal), "pos": list(c.pos)}}
-            cands.append(_Cand(c.depth, n, q, opt))
-        chosen = _filtered(ctx, cands, p, descending=True)
+        chosen = _tight_pair(ctx, p, Q, poses, np.flatnonzero(mask[:, k]).tolist())
         ctx.tick("PinchTight", k + 1, len(ctx.pairs))
         if chosen:
             tight.add(p)
             prims.append(_pinch("pinchTight", ctx, p, cols, chosen))
+    ctx.narrow_calls = ctx.collider.narrow_calls
     return prims, tight
 
 
-def _filtered(ctx: _Ctx, cands: list[_Cand], fingers: Sequence[int], descending: bool) -> list[_Cand]:
+def _tight_pair(ctx: ExtractContext, p: tuple[int, int], Q: np.ndarray, poses: np.ndarray,
+                rows: list[int]) -> list[_Cand]:
+    """The (up to) 3 deepest distinct tight states of pair p among the sample rows.
+
+    With concave meshes, candidates are visited by decreasing convex depth bound and the exact
+    test (triangles) runs only until the 3rd best exact depth exceeds the next bound: the result
+    is the one an exhaustive pass gives, at a fraction of the mesh queries.
+    """
+    a, b = p
+    col = ctx.collider
+    cols = ctx.pair_cols[p]
+
+    def cand(n: int) -> _Cand | None:
+        c = col.contact(a, b, poses[n, a], poses[n, b])
+        if c is None:
+            return None
+        opt = {"MoveItContact": {
+            "body_name_1": ctx.tips[a], "body_name_2": ctx.tips[b], "body_type_1": 0, "body_type_2": 0,
+            "depth": c.depth, "normal": list(c.normal), "pos": list(c.pos)}}
+        return _Cand(c.depth, n, ctx.keep_cols(Q[n], cols), opt)
+
+    if ctx.whole is not None or not (col.needs_mesh_test(a) or col.needs_mesh_test(b)):
+        cands = [c for c in (cand(n) for n in rows) if c is not None]
+        return _filtered(ctx, cands, p, descending=True)
+    bounds = []
+    for n in rows:
+        ub = col.depth_bound(a, b, poses[n, a], poses[n, b])
+        if ub is not None:
+            bounds.append((ub, n))
+    bounds.sort(key=lambda t: (-t[0], t[1]))
+    found: list[_Cand] = []
+    for ub, n in bounds:
+        if len(found) >= KEEP:
+            best = _select(found, descending=True)
+            if len(best) == KEEP and best[-1].quality > ub:
+                break
+        c = cand(n)
+        if c is not None:
+            found.append(c)
+    return _select(found, descending=True)
+
+
+def _filtered(ctx: ExtractContext, cands: list[_Cand], fingers: Sequence[int], descending: bool) -> list[_Cand]:
     """`_select`, applying the whole-finger filter (if on) to candidates in rank order."""
     if ctx.whole is None:
         return _select(cands, descending)
@@ -302,7 +337,7 @@ def _filtered(ctx: _Ctx, cands: list[_Cand], fingers: Sequence[int], descending:
     return ctx.whole.first_ok(ranked, fingers, KEEP)
 
 
-def _pinch(action: str, ctx: _Ctx, fidx: Sequence[int], cols: np.ndarray, chosen: list[_Cand]) -> Primitive:
+def _pinch(action: str, ctx: ExtractContext, fidx: Sequence[int], cols: np.ndarray, chosen: list[_Cand]) -> Primitive:
     """Build a pinch primitive from the chosen candidates."""
     names = [ctx.fingers[i] for i in fidx]
     involved = tuple(a for i, a in enumerate(ctx.tm.actuators) if i in set(cols.tolist()))
@@ -310,7 +345,7 @@ def _pinch(action: str, ctx: _Ctx, fidx: Sequence[int], cols: np.ndarray, chosen
     return make_primitive(action, tuple(sorted(names)), names, involved, states)
 
 
-def _stage_loose(ctx: _Ctx, tight: set[tuple[int, int]]) -> list[Primitive]:
+def _stage_loose(ctx: ExtractContext, tight: set[tuple[int, int]]) -> list[Primitive]:
     """PinchLoose: pairs with no tight state that collide with widened limits; 3 nearest states."""
     s = ctx.s
     cands_pairs = [p for p in ctx.pairs if p not in tight]
@@ -363,7 +398,7 @@ def _stage_loose(ctx: _Ctx, tight: set[tuple[int, int]]) -> list[Primitive]:
     return prims
 
 
-def _surface_candidates(ctx: _Ctx, a: int, b: int, P: np.ndarray, Qp: np.ndarray,
+def _surface_candidates(ctx: ExtractContext, a: int, b: int, P: np.ndarray, Qp: np.ndarray,
                         cols: np.ndarray) -> list[_Cand]:
     """Nearest samples by true surface distance, exactly, with few mesh queries (branch and bound).
 
@@ -399,7 +434,7 @@ def _connected(n_nodes: Sequence[int], edges: Sequence[tuple[int, int]]) -> bool
     return len(seen) == len(nodes)
 
 
-def _stage_multi(ctx: _Ctx) -> list[Primitive]:
+def _stage_multi(ctx: ExtractContext) -> list[Primitive]:
     """MultiplePinchTight_N for N in 3..n_fingers from one seeded batch (each sample has one |T|)."""
     s = ctx.s
     if ctx.nf < 3:
@@ -407,11 +442,28 @@ def _stage_multi(ctx: _Ctx) -> list[Primitive]:
     Q = uniform(stage_rng(s.seed, "multi"), ctx.lo, ctx.hi, s.samples_multi)
     poses = ctx.tip_poses(Q)
     ctx.tick("MultiplePinchTight", 0, 1)
-    hits = _check_pairs(ctx, poses, ctx.pairs, depth=True)
+    col = ctx.collider
+    mask = col.broad_phase(poses, np.array(ctx.pairs, dtype=int))
+    # convex pass first: a sample needs ≥ 2 convex contacts (N − 1 ≥ 2) before exact tests are worth it
     per_sample: dict[int, list[tuple[tuple[int, int], float]]] = {}
-    for p, lst in hits.items():
-        for n, c in lst:
-            per_sample.setdefault(n, []).append((p, c.depth))
+    for n in np.flatnonzero(mask.sum(axis=1) >= 2).tolist():
+        maybe = []
+        for k in np.flatnonzero(mask[n]).tolist():
+            a, b = ctx.pairs[k]
+            if col.needs_mesh_test(a) or col.needs_mesh_test(b):
+                if col.depth_bound(a, b, poses[n, a], poses[n, b]) is None:
+                    continue
+            maybe.append((a, b))
+        if len(maybe) < 2:
+            continue
+        got = []
+        for a, b in maybe:
+            c = col.contact(a, b, poses[n, a], poses[n, b])
+            if c is not None:
+                got.append(((a, b), c.depth))
+        if got:
+            per_sample[n] = got
+    ctx.narrow_calls = col.narrow_calls
     groups: dict[tuple[int, ...], list[_Cand]] = {}
     for n in sorted(per_sample):
         P = per_sample[n]
@@ -479,7 +531,7 @@ def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
     stats: dict[str, Any] = {"timings": timings}
     if collision:
         t = time.perf_counter()
-        ctx = _Ctx(hand, s, progress)
+        ctx = ExtractContext(hand, s, progress)
         timings["setup"] = time.perf_counter() - t
         t = time.perf_counter()
         tight_prims, tight = _stage_tight(ctx)
