@@ -67,7 +67,7 @@ def main() -> None:
             ps = extract_primitives(hand, ExtractSettings())
             runs.append((time.perf_counter() - t, ps))
         total = statistics.median(r[0] for r in runs)
-        ps = runs[0][1]
+        ps = sorted(runs, key=lambda r: r[0])[len(runs) // 2][1]  # the median run's stage split
         tm = ps.stats["timings"]
         split = "".join(f"{tm.get(s, 0.0):>10.3f}" for s in stages)
         target = TARGETS.get(label)
