@@ -139,3 +139,13 @@ def test_heri_tip_depth_matches_minkowski_exact() -> None:
             assert c.depth == pytest.approx(exact, rel=1e-4, abs=1e-7)
             checked += 1
     assert checked >= 20
+
+
+def test_flat_mesh_does_not_crash() -> None:
+    """A flat (planar) collision mesh gets a 1 µm hull thickness instead of crashing qhull."""
+    v = np.array([[0, 0, 0], [0.02, 0, 0], [0.02, 0.02, 0], [0, 0.02, 0]], float)
+    col = TipCollider(["a", "b"], {"a": [_shape("mesh", vertices=v, faces=np.array([[0, 1, 2], [0, 2, 3]]))],
+                                   "b": [_shape("sphere", (0.005,))]})
+    c = col.contact(0, 1, _T(), _T((0.01, 0.01, 0.003)))
+    assert c is not None and c.depth == pytest.approx(0.002, abs=2e-6)
+    assert col.contact(0, 1, _T(), _T((0.01, 0.01, 0.006))) is None

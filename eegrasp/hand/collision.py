@@ -94,9 +94,21 @@ def _mesh_solid(vertices: np.ndarray, faces: np.ndarray) -> tuple[Any, Any | Non
     hit = _HULL_CACHE.get(key)
     if hit is not None:
         return hit
+    if len(v) == 0 or len(f) == 0:
+        raise ValueError("mesh has no triangles")
     bvh = _bvh(v, f, "OBB")
-    bvh.buildConvexHull(True, "Qt")
-    convex = bvh.convex
+    # qhull (inside coal) crashes on flat input: give a flat or linear mesh a 1 µm thickness
+    hull_src = bvh
+    centred = v - v.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    if len(v) < 4 or sv[-1] <= 1e-9 * max(sv[0], 1e-300):
+        extra = [v]
+        for axis in vt[1:] if sv[1] <= 1e-9 * max(sv[0], 1e-300) else vt[2:]:
+            extra += [v + 1e-6 * axis, v - 1e-6 * axis]
+        pts = np.concatenate(extra)
+        hull_src = _bvh(pts, np.array([[0, 1, 2]]) if len(pts) >= 3 else f, "OBB")
+    hull_src.buildConvexHull(True, "Qt")
+    convex = hull_src.convex
     hv = np.array(convex.points(), dtype=float).reshape(-1, 3)
     hull_volume = float(convex.computeVolume())
     volume = abs(mesh_volume(v, f))
