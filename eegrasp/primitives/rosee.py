@@ -363,6 +363,8 @@ def read_rosee_dir(
     from eegrasp.hand.files import read_text
 
     root = Path(path)
+    if not root.is_dir():
+        raise InputError.at(root, None, "ROSEE primitives folder not found", "give the folder that holds primitives/")
     folder = root / "primitives" if (root / "primitives").is_dir() else root
     files = sorted(p for p in folder.iterdir() if p.suffix in (".yaml", ".yml") and p.is_file())
     if not files:
