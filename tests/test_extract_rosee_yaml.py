@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from eegrasp.errors import InputError
 from eegrasp.primitives.model import PrimitiveSet, State, make_primitive
@@ -143,3 +145,28 @@ def test_malformed_files_are_one_line_errors(tmp_path: Path) -> None:
     f.write_text(LOOSE_EXAMPLE)
     with pytest.raises(InputError, match="not a finger of this hand"):
         read_rosee_dir(tmp_path, ACTS, ["thumb", "index"])
+
+_names = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,8}", fullmatch=True).filter(
+    lambda s: s.lower() not in {"true", "false", "yes", "no", "on", "off", "null", "y", "n"})
+_nums = st.floats(min_value=-10, max_value=10, allow_nan=False, allow_infinity=False) | st.sampled_from(
+    [0.0, -0.0, 1e-12, -3.5e-7, 1.0, 2.0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(acts=st.lists(_names, min_size=1, max_size=4, unique=True),
+       fingers=st.lists(_names, min_size=2, max_size=3, unique=True),
+       data=st.data())
+def test_emit_read_round_trip_property(acts: list[str], fingers: list[str], data: st.DataObject) -> None:
+    """For random names and numbers: emit → read → emit is identical and values survive exactly."""
+    n_states = data.draw(st.integers(1, 3))
+    states = [State(np.array(data.draw(st.lists(_nums, min_size=len(acts), max_size=len(acts)))),
+                    optional={"distance": data.draw(_nums)}) for _ in range(n_states)]
+    involved = tuple(a for a in acts if data.draw(st.booleans()))
+    pl = make_primitive("pinchLoose", tuple(fingers), fingers, involved, states)
+    text = emit_file([pl], acts)
+    (back,) = parse_entries(load_yaml_text(text), acts, "p.yaml", fingers)
+    assert emit_file([back], acts) == text
+    assert back.key == tuple(sorted(fingers)) and back.joints_involved == involved
+    for s0, s1 in zip(states, back.states, strict=True):
+        assert np.array_equal(s0.positions, s1.positions)
+        assert s1.optional["distance"] == s0.optional["distance"]
