@@ -36,7 +36,8 @@ def main() -> None:
     vb, fb = read_stl(MESHES / "SFP1_2.STL")
     ca, ma, ha = _mesh_solid(va, fa)
     cb, mb, hb = _mesh_solid(vb, fb)
-    ma, mb = _bvh(va, fa), _bvh(vb, fb)
+    ma, mb = _bvh(va, fa), _bvh(vb, fb)  # OBBRSS
+    oa_, ob_ = _bvh(va, fa, "OBB"), _bvh(vb, fb, "OBB")  # what the backend uses for the contact test
     rng = np.random.default_rng(0)
     n = 2000
     Ts = []
@@ -67,6 +68,9 @@ def main() -> None:
     def coal_mesh_bool(T):
         return coal.collide(ma, eye, mb, _transform(T), reqb, coal.CollisionResult())
 
+    def coal_mesh_bool_obb(T):
+        return coal.collide(oa_, eye, ob_, _transform(T), reqb, coal.CollisionResult())
+
     def coal_mesh_depth(T):
         r = coal.CollisionResult()
         rq = coal.CollisionRequest()
@@ -78,7 +82,8 @@ def main() -> None:
 
     print("coal")
     d_coal = timed(coal_hull, "hull–hull EPA depth")
-    timed(coal_mesh_bool, "mesh–mesh BVH boolean")
+    timed(coal_mesh_bool, "mesh–mesh BVH boolean (OBBRSS)")
+    timed(coal_mesh_bool_obb, "mesh–mesh BVH boolean (OBB)")
     d_cmesh = timed(coal_mesh_depth, "mesh–mesh BVH all contacts (max depth)")
     try:
         import fcl

@@ -65,7 +65,7 @@ def _coal() -> Any:
 
 
 def _bvh(vertices: np.ndarray, faces: np.ndarray, kind: str = "OBBRSS") -> Any:
-    """A coal triangle BVH: OBBRSS (collision and distance) or OBB (collision only, ~30 % faster)."""
+    """A coal triangle BVH: OBBRSS (collision and distance) or OBB (collision only; as fast here)."""
     coal = _coal()
     g = coal.BVHModelOBB() if kind == "OBB" else coal.BVHModelOBBRSS()
     g.beginModel(len(faces), len(vertices))
