@@ -56,7 +56,7 @@ def main() -> None:
     print(f"imports (eegrasp.hand, eegrasp.primitives): {import_s:.3f} s; cpus: {os.cpu_count()}")
     stages = ("kinematic", "setup", "tight", "loose", "multi")
     head = f"{'hand':<22}{'load':>7}{'extract':>9}  " + "".join(f"{s:>10}" for s in stages)
-    print(head + f"{'narrow':>9}{'fk':>8}  prims  target")
+    print(head + f"{'narrow':>9}{'mesh':>7}{'fk':>8}  prims  target")
     for label, path, packages in cases():
         t = time.perf_counter()
         hand = load_hand(path, packages=packages)
@@ -74,8 +74,9 @@ def main() -> None:
         verdict = ""
         if target is not None:
             verdict = f"< {target:.0f} s ok" if load_s + total < target else f"> {target:.0f} s MISS"
-        print(f"{label:<22}{load_s:>7.3f}{total:>9.3f}  {split}{ps.stats.get('narrow_calls', 0):>9}"
-              f"{ps.stats.get('fk_samples', 0):>8}  {len(ps.available):>5}  {verdict}")
+        st = ps.stats
+        print(f"{label:<22}{load_s:>7.3f}{total:>9.3f}  {split}{st.get('narrow_calls', 0):>9}"
+              f"{st.get('mesh_calls', 0):>7}{st.get('fk_samples', 0):>8}  {len(ps.available):>5}  {verdict}")
     if args.cli:
         print("\nfull CLI runs (python -m eegrasp extract --quiet, wall time):")
         env = dict(os.environ, PYTHONPATH=str(REPO))

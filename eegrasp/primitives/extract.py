@@ -543,7 +543,8 @@ def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
         multi_prims = _stage_multi(ctx)
         timings["multi"] = time.perf_counter() - t
         prims += tight_prims + loose_prims + multi_prims
-        stats["narrow_calls"] = ctx.narrow_calls
+        stats["narrow_calls"] = ctx.collider.narrow_calls
+        stats["mesh_calls"] = ctx.collider.mesh_calls
         stats["fk_samples"] = ctx.samples
         if not (tight_prims or loose_prims or multi_prims):
             warnings.append("no tip collisions: add collision geometry to the fingertips or raise the sample "
