@@ -128,7 +128,9 @@ class ExtractContext:
         self.samples += len(Q)
         if len(Q) == 0:
             return np.zeros((0, self.nf, 4, 4))
-        return self.fk.poses(self.hand.joint_positions(Q))
+        chunk = 16384  # bounds the FK intermediates (per-link (N, 4, 4) arrays) for large counts
+        return np.concatenate([self.fk.poses(self.hand.joint_positions(Q[i:i + chunk]))
+                               for i in range(0, len(Q), chunk)])
 
     def keep_cols(self, q: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Rest pose with `cols` taken from q (joints that cannot affect the contact go to rest)."""
