@@ -1,0 +1,494 @@
+"""Object YAML reader: a superquadric with a pose in the palm frame, its load, validated to SI units.
+
+Two layouts are accepted (docs/objects.md): the structured one (`superquadric:` + `pose:`) and the
+paper's compact `lambda: [a1, a2, a3, e1, e2, px, py, pz, phi, theta, psi]` with its units stated
+in `lambda_units:`. Every problem raises `InputError` (exit 2) with one line naming the file, the
+field and the fix.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+import warnings as _warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+from eegrasp.errors import InputError
+from eegrasp.objects.superquadric import Superquadric
+
+MAX_BYTES = 1_000_000  # an object file is a few hundred bytes; refuse anything this large
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+CONVENTION_ALIASES = {"zyz": "ZYZ", "rpy": "xyz"}  # zyz: intrinsic Z-Y'-Z'' (IIT); rpy: URDF
+STANDARD_GRAVITY = 9.80665
+TOP_KEYS = (
+    "name",
+    "superquadric",
+    "pose",
+    "lambda",
+    "lambda_units",
+    "lambda_convention",
+    "mass",
+    "gravity",
+    "wrench",
+    "description",
+)
+SQ_KEYS = ("size", "exponents", "unit")
+POSE_KEYS = ("position", "unit", "rotation")
+ROT_KEYS = ("euler", "unit", "convention", "matrix", "quaternion", "order")
+LAMBDA_UNIT_KEYS = ("size", "position", "angles")
+NONCONVEX = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """An object pose in the palm frame: position (m), rotation (object → palm), and how it was given."""
+
+    position: np.ndarray
+    rotation: np.ndarray
+    euler_deg: tuple[float, float, float]
+    convention: str  # the scipy sequence the Euler angles are in ("ZYZ" for zyz, "xyz" for rpy, …)
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectSpec:
+    """A validated object: the superquadric, its load, and the pose record a plan reports."""
+
+    superquadric: Superquadric
+    mass: float | None = None
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -STANDARD_GRAVITY]))
+    wrench: np.ndarray | None = None  # explicit external wrench (6,) at the centre, palm frame
+    euler_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    euler_convention: str = "ZYZ"
+    source: str = "<object>"
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        """The object's name."""
+        return self.superquadric.name
+
+    def external_wrench(self) -> np.ndarray:
+        """The load to resist at the object centre (palm frame, N and N·m).
+
+        The explicit `wrench` when given; otherwise the weight m·g (no torque about the centre);
+        otherwise zero.
+        """
+        if self.wrench is not None:
+            return np.array(self.wrench, dtype=float)
+        if self.mass is not None:
+            return np.concatenate([self.mass * np.asarray(self.gravity, dtype=float), np.zeros(3)])
+        return np.zeros(6)
+
+    def with_pose(self, pose: Pose) -> ObjectSpec:
+        """The same object at another pose (the `--pose` override), re-checked against the palm."""
+        sq = self.superquadric.with_pose(pose.position, pose.rotation)
+        _check_above_palm(sq, self.source, "--pose")
+        return ObjectSpec(
+            sq,
+            self.mass,
+            self.gravity,
+            self.wrench,
+            pose.euler_deg,
+            pose.convention,
+            self.source,
+            self.warnings,
+        )
+
+
+# ------------------------------------------------------------------------------ YAML loading
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe loader that refuses duplicate keys (PyYAML silently keeps the last one)."""
+
+
+def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    """Build a mapping, raising on a repeated key with its line number."""
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
+            )
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def read_yaml(path: Path) -> Any:
+    """Read a small YAML file safely: size, encoding and syntax problems become one-line InputErrors."""
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InputError.at(
+            path, None, f"cannot read the file ({exc.strerror or exc})", "check the path"
+        ) from None
+    if path.is_dir():
+        raise InputError.at(path, None, "is a directory, not an object file", "give a .yaml file")
+    if size > MAX_BYTES:
+        raise InputError.at(
+            path,
+            None,
+            f"file is {size} bytes, too large for an object description",
+            f"an object file is a few hundred bytes (limit {MAX_BYTES})",
+        )
+    raw = path.read_bytes()
+    if b"\x00" in raw:
+        raise InputError.at(path, None, "binary file (contains NUL bytes)", "give a YAML text file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError.at(
+            path, None, f"not UTF-8 text (byte {exc.start})", "save the file as UTF-8"
+        ) from None
+    if not text.strip():
+        raise InputError.at(path, None, "empty file", "describe the object (see docs/objects.md)")
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else None
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError.at(path, where, f"YAML syntax error: {problem}", "fix the YAML syntax") from None
+    if data is None:
+        raise InputError.at(
+            path, None, "empty file (only comments)", "describe the object (see docs/objects.md)"
+        )
+    return data
+
+
+def _check_keys(src: object, place: str, data: dict, allowed: tuple[str, ...]) -> None:
+    """Reject unknown keys, suggesting the nearest known one."""
+    for key in data:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.5)
+            fix = f"did you mean {close[0]!r}?" if close else f"known fields: {', '.join(allowed)}"
+            raise InputError.at(src, f"{place}{key}", "unknown field", fix)
+
+
+def _mapping(src: object, place: str, value: Any) -> dict:
+    """Require a YAML mapping."""
+    if not isinstance(value, dict):
+        raise InputError.at(
+            src, place, f"expected a mapping, got {type(value).__name__}", "write it as `key: value` lines"
+        )
+    return value
+
+
+def _number(src: object, place: str, value: Any) -> float:
+    """Require a finite real number (not a bool, not a string, not NaN/inf)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError.at(src, place, f"expected a number, got {value!r}", "write a plain number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError.at(src, place, f"{value!r} is not a finite number", "give a finite value")
+    return v
+
+
+def _vector(src: object, place: str, value: Any, n: int) -> np.ndarray:
+    """Require a list of n finite numbers."""
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise InputError.at(
+            src, place, f"expected a list of {n} numbers, got {value!r}", f"write [{', '.join(['v'] * n)}]"
+        )
+    return np.array([_number(src, f"{place}[{i}]", v) for i, v in enumerate(value)])
+
+
+def _unit(src: object, place: str, value: Any, table: dict[str, float]) -> float:
+    """Look a unit name up, suggesting the nearest one when unknown."""
+    if not isinstance(value, str) or value not in table:
+        close = difflib.get_close_matches(str(value), table, n=1, cutoff=0.3)
+        fix = f"use one of {', '.join(table)}" + (f" (did you mean {close[0]!r}?)" if close else "")
+        raise InputError.at(src, place, f"unknown unit {value!r}", fix)
+    return table[value]
+
+
+def convention_sequence(src: object, place: str, value: Any) -> str:
+    """Map a convention name to a scipy Euler sequence: zyz → 'ZYZ', rpy → 'xyz', else as written."""
+    if isinstance(value, str):
+        if value in CONVENTION_ALIASES or value.lower() == "rpy":
+            return CONVENTION_ALIASES[value.lower()]
+        if re.fullmatch(r"[xyz]{3}|[XYZ]{3}", value) and value[0] != value[1] and value[1] != value[2]:
+            return value
+    raise InputError.at(
+        src,
+        place,
+        f"unknown rotation convention {value!r}",
+        "use zyz (intrinsic Z-Y-Z, the paper's), rpy (URDF roll-pitch-yaw) or a scipy "
+        "sequence such as ZYX (intrinsic) or xyz (extrinsic)",
+    )
+
+
+def _check_rotation(src: object, place: str, R: np.ndarray) -> np.ndarray:
+    """Require a proper rotation matrix (orthonormal within 1e-6, determinant +1)."""
+    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    det = float(np.linalg.det(R))
+    if err > 1e-6 or det <= 0:
+        what = "a reflection (determinant −1)" if det < 0 else f"not orthonormal (RᵀR − I up to {err:.2g})"
+        raise InputError.at(
+            src,
+            place,
+            f"matrix is not a rotation: {what}",
+            "give a proper rotation matrix (orthonormal, determinant +1) with ≥ 7 digits",
+        )
+    return R
+
+
+def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[float, float, float], str]:
+    """Parse a rotation mapping: euler (+unit, convention), matrix, or quaternion (+order)."""
+    rot = _mapping(src, place, data)
+    _check_keys(src, place + ".", rot, ROT_KEYS)
+    given = [k for k in ("euler", "matrix", "quaternion") if k in rot]
+    if len(given) != 1:
+        raise InputError.at(
+            src,
+            place,
+            "give exactly one of euler, matrix, quaternion"
+            + (f" (found {', '.join(given)})" if given else ""),
+            "e.g. rotation: {euler: [90, -90, 0], unit: deg, convention: zyz}",
+        )
+    if given[0] == "euler":
+        if "order" in rot:
+            raise InputError.at(src, f"{place}.order", "only for a quaternion", "remove it")
+        ang = _vector(src, f"{place}.euler", rot["euler"], 3)
+        if "unit" not in rot:
+            raise InputError.at(
+                src, f"{place}.unit", "missing: Euler angles need their unit", "add unit: deg or rad"
+            )
+        scale = _unit(src, f"{place}.unit", rot["unit"], ANGLE_UNITS)
+        if "convention" not in rot:
+            raise InputError.at(
+                src,
+                f"{place}.convention",
+                "missing: the Euler convention decides the pose",
+                "add convention: zyz (the paper's) or rpy (URDF)",
+            )
+        seq = convention_sequence(src, f"{place}.convention", rot["convention"])
+        R = Rotation.from_euler(seq, ang * scale).as_matrix()
+        return R, tuple(float(v) for v in np.degrees(ang * scale)), seq
+    for k in ("unit", "convention"):
+        if k in rot:
+            raise InputError.at(src, f"{place}.{k}", f"not used with {given[0]}", "remove it")
+    if given[0] == "matrix":
+        m = rot["matrix"]
+        if "order" in rot:
+            raise InputError.at(src, f"{place}.order", "only for a quaternion", "remove it")
+        if not isinstance(m, (list, tuple)) or len(m) != 3:
+            raise InputError.at(
+                src, f"{place}.matrix", "expected 3 rows of 3 numbers", "write [[…], […], […]]"
+            )
+        R = np.stack([_vector(src, f"{place}.matrix[{i}]", row, 3) for i, row in enumerate(m)])
+        R = _check_rotation(src, f"{place}.matrix", R)
+    else:
+        q = _vector(src, f"{place}.quaternion", rot["quaternion"], 4)
+        order = rot.get("order", "xyzw")
+        if order not in ("xyzw", "wxyz"):
+            raise InputError.at(
+                src, f"{place}.order", f"unknown quaternion order {order!r}", "use xyzw or wxyz"
+            )
+        if order == "wxyz":
+            q = np.roll(q, -1)
+        nq = float(np.linalg.norm(q))
+        if abs(nq - 1.0) > 1e-3:
+            raise InputError.at(
+                src,
+                f"{place}.quaternion",
+                f"not a unit quaternion (norm {nq:.6g})",
+                "normalise it (a rotation quaternion has norm 1)",
+            )
+        R = Rotation.from_quat(q / nq).as_matrix()
+    with _warnings.catch_warnings():  # gimbal lock (θ = 0): any angles reproducing R are fine
+        _warnings.simplefilter("ignore", UserWarning)
+        eul = Rotation.from_matrix(R).as_euler("ZYZ", degrees=True)
+    return R, tuple(float(v) for v in eul), "ZYZ"
+
+
+def _check_above_palm(sq: Superquadric, src: object, place: str) -> None:
+    """Reject a pose whose solid reaches below the palm plane z = 0 of the palm frame."""
+    low = sq.lowest_z()
+    if low < -1e-9:
+        raise InputError.at(
+            src,
+            place,
+            f"pose puts the object inside the palm: its lowest point is at "
+            f"z = {low * 1000:.1f} mm, below the palm plane z = 0",
+            f"raise the object by at least {-low * 1000:.1f} mm (position z)",
+        )
+
+
+def _exponent_checks(src: object, place: str, eps: np.ndarray, start: int = 0) -> list[str]:
+    """Exponents must be > 0; above 2 the shape is no longer convex (a warning)."""
+    warnings: list[str] = []
+    for i, e in enumerate(eps, start):
+        if e <= 0:
+            raise InputError.at(
+                src,
+                f"{place}[{i}]",
+                f"exponent {e:g} must be > 0",
+                "use 0.1 (box-like) … 1 (ellipsoid) … 2 (octahedron-like)",
+            )
+        if e > NONCONVEX:
+            warnings.append(
+                f"{src}: {place}[{i}] = {e:g} > 2: the superquadric is not convex "
+                "(force closure and normals are still computed, but pinched shapes grasp badly)"
+            )
+    return warnings
+
+
+def _sizes(src: object, place: str, a: np.ndarray) -> None:
+    """Semi-axes must be > 0."""
+    for i, v in enumerate(a):
+        if v <= 0:
+            raise InputError.at(
+                src, f"{place}[{i}]", f"size {v:g} must be > 0", "give the positive semi-axis"
+            )
+
+
+def load_object(path: str | Path, pose_override: Pose | str | None = None) -> ObjectSpec:
+    """Read and validate an object YAML file (optionally overriding its pose) into an ObjectSpec."""
+    path = Path(path)
+    src = path
+    data = _mapping(src, None, read_yaml(path))
+    _check_keys(src, "", data, TOP_KEYS)
+    name = data.get("name", path.stem)
+    if not isinstance(name, str) or not name.strip():
+        raise InputError.at(
+            src, "name", f"expected a non-empty string, got {name!r}", "write name: my_object"
+        )
+    warnings: list[str] = []
+    has_lambda = "lambda" in data
+    if has_lambda and ("superquadric" in data or "pose" in data):
+        raise InputError.at(
+            src, "lambda", "give either lambda or superquadric + pose, not both", "remove one of them"
+        )
+    if has_lambda:
+        for k in ("superquadric", "pose"):
+            data.pop(k, None)
+        lam = _vector(src, "lambda", data["lambda"], 11)
+        if "lambda_units" not in data:
+            raise InputError.at(
+                src,
+                "lambda_units",
+                "missing: the compact form must state its units",
+                "add lambda_units: {size: cm, position: m, angles: deg} (the paper's)",
+            )
+        lu = _mapping(src, "lambda_units", data["lambda_units"])
+        _check_keys(src, "lambda_units.", lu, LAMBDA_UNIT_KEYS)
+        for k in LAMBDA_UNIT_KEYS:
+            if k not in lu:
+                raise InputError.at(
+                    src, f"lambda_units.{k}", "missing", "state it, e.g. size: cm, position: m, angles: deg"
+                )
+        ls = _unit(src, "lambda_units.size", lu["size"], LENGTH_UNITS)
+        lp = _unit(src, "lambda_units.position", lu["position"], LENGTH_UNITS)
+        la = _unit(src, "lambda_units.angles", lu["angles"], ANGLE_UNITS)
+        seq = convention_sequence(src, "lambda_convention", data.get("lambda_convention", "zyz"))
+        _sizes(src, "lambda", lam[:3])
+        warnings += _exponent_checks(src, "lambda", lam[3:5], start=3)
+        a, eps, pos = lam[:3] * ls, lam[3:5], lam[5:8] * lp
+        R = Rotation.from_euler(seq, lam[8:11] * la).as_matrix()
+        euler = tuple(float(v) for v in np.degrees(lam[8:11] * la))
+    else:
+        for k in ("lambda_units", "lambda_convention"):
+            if k in data:
+                raise InputError.at(src, k, "only used with lambda", "remove it or use the lambda form")
+        if "superquadric" not in data:
+            raise InputError.at(
+                src,
+                "superquadric",
+                "missing",
+                "add superquadric: {size, exponents, unit} or the compact lambda form",
+            )
+        sqd = _mapping(src, "superquadric", data["superquadric"])
+        _check_keys(src, "superquadric.", sqd, SQ_KEYS)
+        for k in SQ_KEYS:
+            if k not in sqd:
+                raise InputError.at(
+                    src,
+                    f"superquadric.{k}",
+                    "missing",
+                    {
+                        "size": "add size: [a1, a2, a3]",
+                        "exponents": "add exponents: [e1, e2]",
+                        "unit": "add unit: m, cm or mm",
+                    }[k],
+                )
+        a = _vector(src, "superquadric.size", sqd["size"], 3)
+        _sizes(src, "superquadric.size", a)
+        eps = _vector(src, "superquadric.exponents", sqd["exponents"], 2)
+        warnings += _exponent_checks(src, "superquadric.exponents", eps)
+        a = a * _unit(src, "superquadric.unit", sqd["unit"], LENGTH_UNITS)
+        if "pose" not in data and pose_override is None:
+            raise InputError.at(
+                src,
+                "pose",
+                "missing: the object needs a pose in the palm frame",
+                "add pose: {position: [x, y, z], unit: m, rotation: {...}} or pass --pose",
+            )
+        pd = _mapping(src, "pose", data.get("pose", {"position": [0, 0, 1], "unit": "m"}))
+        _check_keys(src, "pose.", pd, POSE_KEYS)
+        if "position" not in pd:
+            raise InputError.at(src, "pose.position", "missing", "add position: [x, y, z]")
+        pos = _vector(src, "pose.position", pd["position"], 3)
+        if "unit" not in pd:
+            raise InputError.at(src, "pose.unit", "missing: the position needs its unit", "add unit: m")
+        pos = pos * _unit(src, "pose.unit", pd["unit"], LENGTH_UNITS)
+        if "rotation" in pd:
+            R, euler, seq = _rotation(src, "pose.rotation", pd["rotation"])
+        else:
+            R, euler, seq = np.eye(3), (0.0, 0.0, 0.0), "ZYZ"
+    mass = None
+    if "mass" in data and data["mass"] is not None:
+        mass = _number(src, "mass", data["mass"])
+        if mass <= 0:
+            raise InputError.at(
+                src, "mass", f"mass {mass:g} kg must be > 0", "give the mass in kg or remove it"
+            )
+    gravity = np.array([0.0, 0.0, -STANDARD_GRAVITY])
+    if "gravity" in data:
+        gravity = _vector(src, "gravity", data["gravity"], 3)
+    wrench = _vector(src, "wrench", data["wrench"], 6) if "wrench" in data else None
+    if "description" in data and not isinstance(data["description"], str):
+        raise InputError.at(src, "description", "expected text", "write description: some words")
+    sq = Superquadric(a, eps, pos, R, name.strip())
+    if pose_override is None:
+        _check_above_palm(sq, src, "lambda" if has_lambda else "pose.position")
+    spec = ObjectSpec(sq, mass, gravity, wrench, euler, seq, str(path), tuple(warnings))
+    if pose_override is not None:
+        pose = parse_pose(pose_override) if isinstance(pose_override, str) else pose_override
+        spec = spec.with_pose(pose)
+    return spec
+
+
+def parse_pose(text: str, place: str = "--pose") -> Pose:
+    """Parse the CLI override "px,py,pz,phi,theta,psi[,convention]" (metres, degrees; default zyz)."""
+    parts = [p.strip() for p in str(text).split(",")]
+    fix = (
+        'write --pose "px,py,pz,phi,theta,psi[,convention]" in metres and degrees, '
+        'e.g. "0.01,0,0.22,90,-90,0,zyz"'
+    )
+    if len(parts) not in (6, 7):
+        raise InputError.at(
+            place, repr(text), f"expected 6 numbers and an optional convention, got {len(parts)} items", fix
+        )
+    vals = []
+    for i, p in enumerate(parts[:6]):
+        try:
+            v = float(p)
+        except ValueError:
+            raise InputError.at(place, repr(text), f"item {i + 1} ({p!r}) is not a number", fix) from None
+        if not math.isfinite(v):
+            raise InputError.at(place, repr(text), f"item {i + 1} ({p!r}) is not finite", fix)
+        vals.append(v)
+    seq = convention_sequence(place, repr(text), parts[6] if len(parts) == 7 else "zyz")
+    R = Rotation.from_euler(seq, np.radians(vals[3:])).as_matrix()
+    return Pose(np.array(vals[:3]), R, (vals[3], vals[4], vals[5]), seq)

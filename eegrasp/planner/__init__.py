@@ -1,0 +1,1 @@
+"""The two-phase planner: workspaces, contact regions, closure, selection, forces, motors, decomposition."""
