@@ -126,7 +126,7 @@ def wrench_rank(W: np.ndarray) -> int:
 
 def _hull_equations(W: np.ndarray) -> np.ndarray | None:
     """qhull facet equations [unit normal, offset] (offset < 0 when the origin is inside), or None."""
-    for opts in ("Qt", "Qt QbB", "Qt Q12 Qs"):
+    for opts in ("Q0", "Qt", "Qt QbB", "Qt Q12 Qs"):
         try:
             return ConvexHull(W, qhull_options=opts).equations
         except (QhullError, ValueError):
