@@ -255,15 +255,20 @@ def min_norm_point(W: np.ndarray, tol: float = 1e-12, max_iter: int = 1000) -> t
     return x, weights
 
 
+def nearest_point(W: np.ndarray) -> tuple[float, np.ndarray]:
+    """(distance, point) of conv(W) nearest the origin; distances below 1e-9·scale count as 0."""
+    x, _ = min_norm_point(W)
+    d = float(np.linalg.norm(x))
+    scale = max(1.0, float(np.max(np.linalg.norm(np.atleast_2d(W), axis=1))))
+    return (d, x) if d > 1e-9 * scale else (0.0, np.zeros_like(x))
+
+
 def hull_distance(W: np.ndarray) -> float:
     """Smallest Euclidean distance from the origin to conv(W) (0 when the origin is inside).
 
     The QP over the simplex min ‖Wᵀλ‖, λ ≥ 0, Σλ = 1, solved exactly by Wolfe's algorithm.
     """
-    x, _ = min_norm_point(W)
-    d = float(np.linalg.norm(x))
-    scale = max(1.0, float(np.max(np.linalg.norm(np.atleast_2d(W), axis=1))))
-    return d if d > 1e-9 * scale else 0.0
+    return nearest_point(W)[0]
 
 
 def span_margin(W: np.ndarray) -> float:

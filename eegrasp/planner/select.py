@@ -32,14 +32,15 @@ from eegrasp.planner.closure import (
     MARGIN_TOL,
     Closure,
     ferrari_canny_facets,
-    hull_distance,
+    nearest_point,
     primitive_wrenches,
     span_margin,
 )
 
 MAX_POINTS = 16
-EXHAUSTIVE_LIMIT = 4096  # 16³: three multi-point regions are still searched exactly
+EXHAUSTIVE_LIMIT = 65536  # 16⁴: four multi-point regions are still searched exactly (pruned)
 HEAP_BUDGET = 400  # combinations popped from the heap before giving up on finding closure
+HEAP_STARTS = 4  # force-closure seeds the heap search climbs from
 N_DIRECTIONS = 64  # directions used for the support bound (12 axes + 52 fixed pseudo-random)
 
 
@@ -134,6 +135,7 @@ class _Problem:
         self._cache: dict[tuple[int, ...], tuple[Closure, float | None, float | None]] = {}
         self.evaluated = 0
         self.last_facets = np.zeros((0, 6))
+        self.last_point = np.zeros(6)
 
     def wrenches(self, combo: tuple[int, ...]) -> np.ndarray:
         """All primitive wrenches of one combination (thinned indices)."""
@@ -168,7 +170,8 @@ class _Problem:
         _, d, s = self._cache[combo]
         if d is None:
             W = self.wrenches(combo)
-            d = hull_distance(W)
+            d, x = nearest_point(W)
+            self.last_point = x
             s = span_margin(W) if d == 0.0 else 0.0
             self._cache[combo] = (cl, d, s)
         return d, -float(s)
@@ -196,37 +199,51 @@ def _exhaustive(prob: _Problem) -> Selection:
     search stops when no bound exceeds the best ε found, so the result is the exact maximum.
     """
     combos, bounds = _all_bounds(prob)
-    init = bounds.copy()
-    done = np.zeros(len(combos), dtype=bool)
+    init = bounds
+    alive = np.flatnonzero(bounds > MARGIN_TOL)  # combinations that might still beat the best
+    live = bounds[alive]
     best, best_eps = None, 0.0
-    while True:
-        live = np.where(done, -np.inf, bounds)
+    while len(alive):
         j = int(np.argmax(live))
-        if live[j] <= max(best_eps, MARGIN_TOL):
-            break
-        done[j] = True
-        combo = tuple(int(v) for v in combos[j])
+        combo = tuple(int(v) for v in combos[alive[j]])
         cl = prob.closure(combo)
         if cl.holds and cl.margin > best_eps:
             best, best_eps = combo, cl.margin
+        keep = np.ones(len(alive), dtype=bool)
+        keep[j] = False
         if len(prob.last_facets):
-            bounds = np.minimum(bounds, prob.combo_support(combos, prob.last_facets).min(axis=1))
+            live = np.minimum(live, prob.combo_support(combos[alive], prob.last_facets).min(axis=1))
+        keep &= live > max(best_eps, MARGIN_TOL)
+        alive, live = alive[keep], live[keep]
     if best is not None:
         return prob.result(best, "exhaustive")
-    return prob.result(_nearest(prob, [tuple(int(v) for v in c) for c in combos], init), "exhaustive")
+    return prob.result(_nearest(prob, combos, init), "exhaustive")
 
 
-def _nearest(prob: _Problem, combos: list[tuple[int, ...]], bounds: np.ndarray) -> tuple[int, ...]:
-    """The combination nearest to force closure, in increasing order of its distance lower bound."""
+def _nearest(prob: _Problem, combos: np.ndarray, bounds: np.ndarray) -> tuple[int, ...]:
+    """The combination nearest to force closure, searched in increasing order of a distance lower bound.
+
+    For any unit u, dist(0, conv W) ≥ −h(u): the initial bounds come from the fixed directions, and
+    each evaluated combination's nearest point x adds the cut u = −x/|x|. Ties at distance 0
+    (rank-deficient sets) are broken by the margin inside their span.
+    """
+    alive = np.arange(len(combos))
     lower = np.maximum(0.0, -bounds)
-    order = np.argsort(lower, kind="stable")
     best, best_key = None, (np.inf, 0.0)
-    for j in order:
-        if best is not None and lower[j] > best_key[0]:
-            break
-        key = prob.nearness(combos[j])
+    while len(alive):
+        j = int(np.argmin(lower))
+        combo = tuple(int(v) for v in combos[alive[j]])
+        key = prob.nearness(combo)
         if key < best_key:
-            best, best_key = combos[j], key
+            best, best_key = combo, key
+        keep = np.ones(len(alive), dtype=bool)
+        keep[j] = False
+        nx = float(np.linalg.norm(prob.last_point))
+        if nx > 0:
+            u = -prob.last_point[None, :] / nx
+            lower = np.maximum(lower, -prob.combo_support(combos[alive], u)[:, 0])
+        keep &= lower <= best_key[0]
+        alive, lower = alive[keep], lower[keep]
     assert best is not None
     return best
 
@@ -250,41 +267,8 @@ def _heap_order(scores: list[np.ndarray]) -> Iterator[tuple[int, ...]]:
                     heapq.heappush(heap, (-total, nxt))
 
 
-def _heap(prob: _Problem, budget: int) -> Selection:
-    """Best-first search to the first force-closure combination, then single-finger exchanges."""
-    current: tuple[int, ...] | None = None
-    near, near_key = None, (np.inf, 0.0)
-    for popped, combo in enumerate(_heap_order(prob.scores)):
-        if popped >= budget:
-            break
-        if prob.bound(combo) > MARGIN_TOL and prob.closure(combo).holds:
-            current = combo
-            break
-        key = prob.nearness(combo)
-        if key < near_key:
-            near, near_key = combo, key
-    if current is None:  # no closure found: descend on nearness by exchanges from the nearest
-        assert near is not None
-        improved = True
-        while improved:
-            improved = False
-            for f in range(len(prob.sizes)):
-                for i in range(prob.sizes[f]):
-                    cand = (*near[:f], i, *near[f + 1 :])
-                    if max(0.0, -prob.bound(cand)) >= near_key[0] and near_key[0] > 0:
-                        continue
-                    if prob.bound(cand) > MARGIN_TOL and prob.closure(cand).holds:
-                        current = cand
-                        break
-                    key = prob.nearness(cand)
-                    if key < near_key:
-                        near, near_key, improved = cand, key, True
-                if current is not None:
-                    break
-            if current is not None:
-                break
-        if current is None:
-            return prob.result(near, "heap")
+def _climb(prob: _Problem, current: tuple[int, ...]) -> tuple[tuple[int, ...], float]:
+    """Improve ε by exchanging one finger's point at a time until no exchange helps."""
     best_eps = prob.closure(current).margin
     improved = True
     while improved:
@@ -297,7 +281,55 @@ def _heap(prob: _Problem, budget: int) -> Selection:
                 cl = prob.closure(cand)
                 if cl.holds and cl.margin > best_eps:
                     current, best_eps, improved = cand, cl.margin, True
-    return prob.result(current, "heap")
+    return current, best_eps
+
+
+def _heap(prob: _Problem, budget: int, starts: int = HEAP_STARTS) -> Selection:
+    """Best-first search in per-point score order for force-closure combinations, then exchanges.
+
+    The first `starts` force-closure combinations met within the budget each seed a single-finger
+    exchange climb; the best climb wins. Without any, the nearest combination seen seeds an
+    exchange descent on the distance (which may still run into closure).
+    """
+    seeds: list[tuple[int, ...]] = []
+    near, near_key = None, (np.inf, 0.0)
+    for popped, combo in enumerate(_heap_order(prob.scores)):
+        if popped >= budget or len(seeds) >= starts:
+            break
+        if prob.bound(combo) > MARGIN_TOL and prob.closure(combo).holds:
+            seeds.append(combo)
+            continue
+        if not seeds:
+            key = prob.nearness(combo)
+            if key < near_key:
+                near, near_key = combo, key
+    if not seeds:  # no closure found: descend on nearness by exchanges from the nearest
+        assert near is not None
+        improved = True
+        while improved and not seeds:
+            improved = False
+            for f in range(len(prob.sizes)):
+                for i in range(prob.sizes[f]):
+                    cand = (*near[:f], i, *near[f + 1 :])
+                    if near_key[0] > 0 and max(0.0, -prob.bound(cand)) >= near_key[0]:
+                        continue
+                    if prob.bound(cand) > MARGIN_TOL and prob.closure(cand).holds:
+                        seeds.append(cand)
+                        break
+                    key = prob.nearness(cand)
+                    if key < near_key:
+                        near, near_key, improved = cand, key, True
+                if seeds:
+                    break
+        if not seeds:
+            return prob.result(near, "heap")
+    best, best_eps = None, -1.0
+    for seed in seeds:
+        combo, eps = _climb(prob, seed)
+        if eps > best_eps:
+            best, best_eps = combo, eps
+    assert best is not None
+    return prob.result(best, "heap")
 
 
 @contextlib.contextmanager
