@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
 
 from eegrasp.planner.closure import (
     cone_edges,
@@ -219,3 +222,60 @@ def test_input_validation() -> None:
         W_of(X2, 0.5, rho=0.0)
     with pytest.raises(ValueError):
         W_of(X2, 0.5, m=0)
+
+
+def _random_grasp(seed: int, k: int):
+    """k contacts on a unit sphere (inward normals) with random tangents."""
+    rng = np.random.default_rng(seed)
+    P = rng.standard_normal((k, 3))
+    P /= np.linalg.norm(P, axis=1, keepdims=True)
+    return P, -P, rng.standard_normal((k, 3))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(3, 5), scale=st.floats(0.01, 10.0))
+def test_eps_invariant_under_rigid_motion_scaling_and_order(seed: int, k: int, scale: float) -> None:
+    """ε depends on the grasp, not on the frame: rotate/translate everything, scale lengths with ρ,
+    or reorder the contacts, and ε stays the same (the wrench map is orthogonal: diag(R, R))."""
+    P, N, T = _random_grasp(seed, k)
+    base = ferrari_canny(primitive_wrenches(P, N, 0.5, np.zeros(3), 1.0, 6, tangents=T))
+    R = Rotation.random(random_state=seed).as_matrix()
+    c = np.array([0.3, -0.1, 0.2])
+    moved = primitive_wrenches(scale * P @ R.T + c, N @ R.T, 0.5, c, scale, 6, tangents=T @ R.T)
+    assert ferrari_canny(moved).holds == base.holds
+    assert ferrari_canny(moved).margin == pytest.approx(base.margin, abs=1e-9)
+    perm = np.random.default_rng(seed).permutation(k)
+    shuffled = primitive_wrenches(P[perm], N[perm], 0.5, np.zeros(3), 1.0, 6, tangents=T[perm])
+    assert ferrari_canny(shuffled).margin == pytest.approx(base.margin, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(2, 5))
+def test_lp_and_hull_distance_consistent_with_eps(seed: int, k: int) -> None:
+    """On random grasps: closure ⇔ t > 0, t/√6 ≤ ε ≤ t, and closure ⇒ hull distance 0."""
+    P, N, T = _random_grasp(seed, k)
+    W = primitive_wrenches(P, N, 0.4, np.zeros(3), 1.0, 4, tangents=T)
+    c, t = ferrari_canny(W), lp_closure_margin(W)
+    assert c.holds == (t > 0)
+    assert t / np.sqrt(6) - 1e-9 <= c.margin <= t + 1e-9
+    if c.holds:
+        assert hull_distance(W) == 0.0
+
+
+def test_degenerate_sets_do_not_crash() -> None:
+    """Duplicated rows, all-zero wrenches and a tiny set give answers, not qhull exceptions."""
+    W = W_of(XY4, 0.5)
+    dup = np.vstack([W, W, W])
+    assert ferrari_canny(dup).margin == pytest.approx(ferrari_canny(W).margin, abs=1e-12)
+    assert not ferrari_canny(np.zeros((10, 6))).holds
+    assert not ferrari_canny(W[:3]).holds
+    assert hull_distance(np.zeros((3, 6))) == 0.0
+
+
+def test_qhull_failure_falls_back_to_the_lp_lower_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """If qhull cannot build the hull, ε is reported as the guaranteed lower bound t/√6."""
+    from eegrasp.planner import closure
+
+    monkeypatch.setattr(closure, "_hull_equations", lambda W: None)
+    c = closure.ferrari_canny(W_of(XY4, 0.5))
+    assert c.holds and c.margin == pytest.approx(0.5 / np.sqrt(6))

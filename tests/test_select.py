@@ -147,6 +147,10 @@ def test_soft_finger_pinch_closes() -> None:
     assert not point.holds and soft.holds
     _, key = brute_force(P, N, model="soft", gamma=0.3)
     assert soft.margin == pytest.approx(key[1], abs=1e-12)
+    P3, N3 = [p[:3] for p in P], [n[:3] for n in N]
+    ex3 = select_contacts(P3, N3, MU, np.zeros(3), 1.0, m=4, model="soft", gamma=0.3)
+    milp = select_contacts(P3, N3, MU, np.zeros(3), 1.0, m=4, model="soft", gamma=0.3, method="milp")
+    assert milp.holds and ex3.holds and milp.margin <= ex3.margin + 1e-12
 
 
 def test_thinning_keeps_original_indices() -> None:
