@@ -279,3 +279,16 @@ def test_qhull_failure_falls_back_to_the_lp_lower_bound(monkeypatch: pytest.Monk
     monkeypatch.setattr(closure, "_hull_equations", lambda W: None)
     c = closure.ferrari_canny(W_of(XY4, 0.5))
     assert c.holds and c.margin == pytest.approx(0.5 / np.sqrt(6))
+
+
+@pytest.mark.parametrize("eps", [(1.0, 1.0), (0.1, 0.1), (0.1, 1.0), (1.0, 0.2), (1.5, 0.5)])
+def test_face_centre_oracle_on_real_superquadrics(eps) -> None:
+    """±x, ±y face centres of any superquadric (box, cylinder, ellipsoid…) with the object's own
+    normals: ε = μ/√3 with half-size 1 and ρ = 1, whatever ε1, ε2 (planner.md §9)."""
+    from eegrasp.objects import Superquadric
+
+    s = Superquadric(np.array([1.0, 1.0, 1.0]), np.array(eps), np.array([0.1, 0.2, 0.3]))
+    P = s.position + np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]])
+    assert np.allclose(s.radial_distance(P), 0.0, atol=1e-12)
+    W = primitive_wrenches(P, -s.normals(P), 0.5, s.center, 1.0, 4)
+    assert ferrari_canny(W).margin == pytest.approx(0.5 / np.sqrt(3), abs=1e-12)

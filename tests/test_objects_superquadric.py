@@ -223,3 +223,18 @@ def test_scaling_leaves_labels_unchanged(scale: float, e1: float, e2: float, see
     d, D = s.radial_distance(p), big.radial_distance(p * scale)
     np.testing.assert_allclose(D, d * scale, rtol=1e-9, atol=1e-15 * scale)
     assert np.array_equal(s.on_surface(p, 0.003, 0.0), big.on_surface(p * scale, 0.003 * scale, 0.0))
+
+
+def test_radial_distance_overestimates_true_distance_by_at_most_a_quarter() -> None:
+    """Object 01: a point δ outside along the normal is exactly δ away (convex); d is 1–1.25 δ."""
+    s = sq([0.0325, 0.0375, 0.027], [1.0, 0.2])
+    E, O = np.meshgrid(np.linspace(-1.55, 1.55, 120), np.linspace(-3.14, 3.14, 240), indexing="ij")
+    q = s.surface_object(E, O)
+    n = s.normals_object(q)
+    for delta in (0.001, 0.003, 0.005):
+        ratio = s.radial_distance(q + delta * n) / delta
+        assert ratio.min() >= 1.0 - 1e-9
+        assert ratio.max() <= 1.25
+    # for an ellipsoid along the axes it is exact
+    e = sq([0.03, 0.02, 0.04], [1.0, 1.0])
+    np.testing.assert_allclose(e.radial_distance(np.array([[0.035, 0, 0], [0, 0, -0.041]])), [0.005, 0.001])

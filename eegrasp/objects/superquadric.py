@@ -104,9 +104,10 @@ class Superquadric:
         """Radial Euclidean distance |p|(1 − F^(−ε1/2)) from the surface along the ray through the centre.
 
         Negative inside, exact for ellipsoids along that ray, an overestimate of the true Euclidean
-        distance elsewhere (up to ~22 % on the paper's object 01). F^(ε1/2) is homogeneous of degree
-        1, so this is |p| minus the centre-to-surface length along p's ray. At the centre itself the
-        ray is undefined and −min(a) (the exact depth for an ellipsoid) is returned.
+        distance elsewhere (measured on the paper's object 01: up to 22 % at 5 mm outside, 25 % at
+        1 mm). F^(ε1/2) is homogeneous of degree 1, so this is |p| minus the centre-to-surface length
+        along p's ray. At the centre itself the ray is undefined and −min(a) (the exact depth for an
+        ellipsoid) is returned.
         """
         q = self.to_object(p_palm)
         r = np.linalg.norm(q, axis=1)
