@@ -23,6 +23,7 @@ import contextlib
 import heapq
 import os
 import sys
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -381,10 +382,20 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
         """One point per region."""
         return [cp.sum(z[starts[f] : starts[f + 1]]) == 1 for f in range(nf)]
 
+    limited = False
+
     def solve(problem: cp.Problem) -> None:
-        """Solve with HiGHS, keeping its output off stdout."""
-        with _stdout_to_stderr():
+        """Solve with HiGHS, keeping its output off stdout; note a stop at the time limit."""
+        nonlocal limited
+        with _stdout_to_stderr(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate" on a time-out
             problem.solve(solver=cp.HIGHS, verbose=False, time_limit=time_limit)
+        if problem.status != "optimal":
+            limited = True
+
+    def label() -> str:
+        """The method name, saying when HiGHS returned its best incumbent at the time limit."""
+        return "milp (time limit: best incumbent)" if limited else "milp"
 
     def decode(zv: np.ndarray) -> tuple[int, ...]:
         """The thinned indices the binaries chose."""
@@ -405,7 +416,7 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     if stage_b.status in ("optimal", "optimal_inaccurate") and t.value is not None and t.value > MARGIN_TOL:
         combo = decode(z.value)
         if prob.closure(combo).holds:
-            return prob.result(combo, "milp")
+            return prob.result(combo, label())
     # stage A: eq. 14 proper, min ‖Σ λ w‖₁ over the simplex, big-M on λ ≤ z
     z = cp.Variable(nz, boolean=True)
     lam = cp.Variable(R, nonneg=True)
@@ -417,7 +428,7 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     solve(stage_a)
     if z.value is None:
         raise RuntimeError(f"the contact-selection MILP did not solve (status {stage_a.status})")
-    return prob.result(decode(z.value), "milp")
+    return prob.result(decode(z.value), label())
 
 
 def select_contacts(
