@@ -301,3 +301,13 @@ def test_nonconvex_exponent_warns(tmp_path: Path) -> None:
     """Exponents above 2 load with a warning that the shape is not convex."""
     o = load_object(write(tmp_path, BASE.replace("exponents: [1.0, 0.5]", "exponents: [2.5, 0.5]")))
     assert len(o.warnings) == 1 and "not convex" in o.warnings[0]
+
+
+def test_pose_can_come_from_the_command_line_only(tmp_path: Path) -> None:
+    """A file without a pose needs --pose; with it, the object is placed there."""
+    path = write(tmp_path, "superquadric: {size: [3, 3, 3], exponents: [1, 1], unit: cm}\n")
+    with pytest.raises(InputError, match=r"pose: missing.*--pose"):
+        load_object(path)
+    o = load_object(path, pose_override="0,0,0.22,0,0,0")
+    np.testing.assert_allclose(o.superquadric.position, [0, 0, 0.22])
+    assert o.name == "obj"  # the file name when no name is given
