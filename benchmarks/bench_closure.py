@@ -102,15 +102,22 @@ def main() -> None:
     print()
     print("# exact search on larger regions (m = 8): exhaustive with bound pruning vs heap")
     print(f"{'set':<20} {'pts':>4} {'combos':>7} {'method':>11} {'ms':>9} {'eps':>9} {'evals':>6}")
-    for name, (P, N, rho) in region_sets(16).items():
+    big = region_sets(16)
+    rng = np.random.default_rng(2)
+    five = []
+    for d in ([1, 0, 0.2], [0.3, 1, 0], [-0.8, 0.5, 0], [-0.6, -0.7, 0], [0.2, -1, -0.3]):
+        P = np.asarray(d, float) / np.linalg.norm(d) + 0.25 * rng.standard_normal((16, 3))
+        P /= np.linalg.norm(P, axis=1, keepdims=True)
+        five.append((P, -P))
+    big["sphere, 5 fingers"] = ([r[0] for r in five], [r[1] for r in five], 1.0)
+    for name, (P, N, rho) in big.items():
         combos = int(np.prod([len(p) for p in P]))
-        for limit in (10**6, 1) if combos <= 4096 or not args.quick else (1,):
+        limits = (10**6, 1) if combos <= 65536 else (1,)
+        for limit in limits:
             t0 = time.perf_counter()
             s = select_contacts(P, N, 0.5, np.zeros(3), rho, m=8, exhaustive_limit=limit)
             ms = (time.perf_counter() - t0) * 1e3
-            print(
-                f"{name:<20} {16:>4} {combos:>7} {s.method:>11} {ms:>9.1f} {s.margin:>9.5f} {s.evaluated:>6}"
-            )
+            print(f"{name:<20} {16:>4} {combos:>7} {s.method:>11} {ms:>9.1f} {s.margin:>9.5f} {s.evaluated:>6}")
 
 
 if __name__ == "__main__":

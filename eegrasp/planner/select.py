@@ -8,8 +8,9 @@ point sampling). Then, on the same thinned inputs:
   support), and h of a combination is the max over its contacts of per-point supports. Combinations
   are evaluated with qhull in decreasing bound order until the bound drops below the best ε found,
   which returns the maximum-ε combination exactly. Beyond the limit, a best-first heap over
-  combinations ranked by a per-point score (how well the inward normal points at the centre) stops
-  at the first force-closure combination, then single-finger exchanges improve ε until none does.
+  combinations ranked by a per-point score (how well the inward normal points at the centre) finds
+  the first force-closure combinations, then exchanges improve ε: each pair of fingers in turn is
+  re-chosen by the same exact bounded search with the others fixed, until no pair improves.
 - `method="milp"`: the paper's own big-M mixed-integer formulation, solved by HiGHS through cvxpy.
 
 When no combination is in force closure, the nearest one is kept (smallest distance from the origin
@@ -41,7 +42,7 @@ from eegrasp.planner.closure import (
 MAX_POINTS = 16
 EXHAUSTIVE_LIMIT = 65536  # 16⁴: four multi-point regions are still searched exactly (pruned)
 HEAP_BUDGET = 400  # combinations popped from the heap before giving up on finding closure
-HEAP_STARTS = 4  # force-closure seeds the heap search climbs from
+HEAP_STARTS = 2  # force-closure seeds the heap search climbs from
 N_DIRECTIONS = 64  # directions used for the support bound (12 axes + 52 fixed pseudo-random)
 
 
@@ -192,18 +193,17 @@ def _all_bounds(prob: _Problem) -> tuple[np.ndarray, np.ndarray]:
     return combos, prob.combo_support(combos, _DIRS).min(axis=1)
 
 
-def _exhaustive(prob: _Problem) -> Selection:
-    """Exact maximum-ε combination by bound-ordered search with cutting directions; nearest if none closes.
+def _best_closed(prob: _Problem, combos: np.ndarray, floor: float = 0.0) -> tuple[tuple[int, ...] | None, float]:
+    """The maximum-ε combination among `combos` (n, nf) if its ε beats `floor`, by bound-ordered search.
 
-    Always evaluates the unevaluated combination with the largest bound; each evaluated hull's
-    thinnest facet normals are added as support directions, tightening every other bound. The
-    search stops when no bound exceeds the best ε found, so the result is the exact maximum.
+    Always evaluates the live combination with the largest bound; each evaluated hull's thinnest
+    facet normals become new support directions that tighten every remaining bound; the search
+    stops when no bound exceeds the best ε, which is then the exact maximum over `combos`.
     """
-    combos, bounds = _all_bounds(prob)
-    init = bounds
-    alive = np.flatnonzero(bounds > MARGIN_TOL)  # combinations that might still beat the best
+    bounds = prob.combo_support(combos, _DIRS).min(axis=1)
+    alive = np.flatnonzero(bounds > max(floor, MARGIN_TOL))
     live = bounds[alive]
-    best, best_eps = None, 0.0
+    best, best_eps = None, floor
     while len(alive):
         j = int(np.argmax(live))
         combo = tuple(int(v) for v in combos[alive[j]])
@@ -216,9 +216,16 @@ def _exhaustive(prob: _Problem) -> Selection:
             live = np.minimum(live, prob.combo_support(combos[alive], prob.last_facets).min(axis=1))
         keep &= live > max(best_eps, MARGIN_TOL)
         alive, live = alive[keep], live[keep]
+    return best, best_eps
+
+
+def _exhaustive(prob: _Problem) -> Selection:
+    """Exact maximum-ε combination over all combinations; the nearest one if none closes."""
+    combos, bounds = _all_bounds(prob)
+    best, _ = _best_closed(prob, combos)
     if best is not None:
         return prob.result(best, "exhaustive")
-    return prob.result(_nearest(prob, combos, init), "exhaustive")
+    return prob.result(_nearest(prob, combos, bounds), "exhaustive")
 
 
 def _nearest(prob: _Problem, combos: np.ndarray, bounds: np.ndarray) -> tuple[int, ...]:
@@ -269,26 +276,28 @@ def _heap_order(scores: list[np.ndarray]) -> Iterator[tuple[int, ...]]:
 
 
 def _climb(prob: _Problem, current: tuple[int, ...]) -> tuple[tuple[int, ...], float]:
-    """Improve ε by exchanging one finger's point at a time until no exchange helps."""
+    """Improve ε by exchanging the points of two fingers at a time (each pair searched exactly)."""
     best_eps = prob.closure(current).margin
+    nf = len(prob.sizes)
+    pairs = [(f, g) for f in range(nf) for g in range(f + 1, nf)] or [(0, 0)]
     improved = True
     while improved:
         improved = False
-        for f in range(len(prob.sizes)):
-            for i in range(prob.sizes[f]):
-                cand = (*current[:f], i, *current[f + 1 :])
-                if cand == current or prob.bound(cand) <= best_eps:
-                    continue
-                cl = prob.closure(cand)
-                if cl.holds and cl.margin > best_eps:
-                    current, best_eps, improved = cand, cl.margin, True
+        for f, g in pairs:
+            gi, gj = np.meshgrid(np.arange(prob.sizes[f]), np.arange(prob.sizes[g]), indexing="ij")
+            sub = np.tile(np.array(current), (gi.size, 1))
+            sub[:, f] = gi.ravel()
+            sub[:, g] = gj.ravel()
+            cand, eps = _best_closed(prob, sub, best_eps)
+            if cand is not None and eps > best_eps:
+                current, best_eps, improved = cand, eps, True
     return current, best_eps
 
 
 def _heap(prob: _Problem, budget: int, starts: int = HEAP_STARTS) -> Selection:
     """Best-first search in per-point score order for force-closure combinations, then exchanges.
 
-    The first `starts` force-closure combinations met within the budget each seed a single-finger
+    The first `starts` force-closure combinations met within the budget each seed a pairwise
     exchange climb; the best climb wins. Without any, the nearest combination seen seeds an
     exchange descent on the distance (which may still run into closure).
     """
