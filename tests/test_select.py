@@ -6,6 +6,8 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from eegrasp.objects import Superquadric
 from eegrasp.planner.closure import ferrari_canny, hull_distance, primitive_wrenches
@@ -191,3 +193,25 @@ def test_bad_arguments() -> None:
         select_contacts(P, N, MU, np.zeros(3), 1.0, method="greedy")
     with pytest.raises(ValueError):
         select_contacts(P, N[:2], MU, np.zeros(3), 1.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), nf=st.integers(2, 4), k=st.integers(1, 5))
+def test_exact_beats_every_combination_on_random_regions(seed: int, nf: int, k: int) -> None:
+    """On random regions the exact pick is at least as good as any combination (sampled)."""
+    rng = np.random.default_rng(seed)
+    P = []
+    for _ in range(nf):
+        p = rng.standard_normal((k, 3))
+        P.append(p / np.linalg.norm(p, axis=1, keepdims=True))
+    N = [-p for p in P]
+    sel = select_contacts(P, N, MU, np.zeros(3), 1.0, m=4)
+    for _ in range(6):
+        combo = tuple(int(rng.integers(k)) for _ in range(nf))
+        pts = np.stack([P[f][i] for f, i in enumerate(combo)])
+        W = primitive_wrenches(pts, -pts, MU, np.zeros(3), 1.0, 4)
+        c = ferrari_canny(W)
+        if c.holds:
+            assert sel.holds and sel.margin >= c.margin - 1e-12
+        elif not sel.holds:
+            assert sel.distance <= hull_distance(W) + 1e-12

@@ -54,7 +54,7 @@ class Selection:
     holds: bool
     margin: float  # Ferrari–Canny ε of the chosen combination (0 when not in force closure)
     distance: float  # distance from the origin to its wrench hull (0 when the origin is inside)
-    method: str  # "single" | "exhaustive" | "heap" | "milp"
+    method: str  # "single" | "exhaustive" | "heap" | "milp" | "milp (time limit: best incumbent)"
     evaluated: int  # combinations whose ε or distance was actually computed
 
 
@@ -193,14 +193,17 @@ def _all_bounds(prob: _Problem) -> tuple[np.ndarray, np.ndarray]:
     return combos, prob.combo_support(combos, _DIRS).min(axis=1)
 
 
-def _best_closed(prob: _Problem, combos: np.ndarray, floor: float = 0.0) -> tuple[tuple[int, ...] | None, float]:
+def _best_closed(
+    prob: _Problem, combos: np.ndarray, floor: float = 0.0, bounds: np.ndarray | None = None
+) -> tuple[tuple[int, ...] | None, float]:
     """The maximum-ε combination among `combos` (n, nf) if its ε beats `floor`, by bound-ordered search.
 
     Always evaluates the live combination with the largest bound; each evaluated hull's thinnest
     facet normals become new support directions that tighten every remaining bound; the search
     stops when no bound exceeds the best ε, which is then the exact maximum over `combos`.
     """
-    bounds = prob.combo_support(combos, _DIRS).min(axis=1)
+    if bounds is None:
+        bounds = prob.combo_support(combos, _DIRS).min(axis=1)
     alive = np.flatnonzero(bounds > max(floor, MARGIN_TOL))
     live = bounds[alive]
     best, best_eps = None, floor
@@ -222,7 +225,7 @@ def _best_closed(prob: _Problem, combos: np.ndarray, floor: float = 0.0) -> tupl
 def _exhaustive(prob: _Problem) -> Selection:
     """Exact maximum-ε combination over all combinations; the nearest one if none closes."""
     combos, bounds = _all_bounds(prob)
-    best, _ = _best_closed(prob, combos)
+    best, _ = _best_closed(prob, combos, bounds=bounds)
     if best is not None:
         return prob.result(best, "exhaustive")
     return prob.result(_nearest(prob, combos, bounds), "exhaustive")
