@@ -346,22 +346,29 @@ def _heap(prob: _Problem, budget: int, starts: int = HEAP_STARTS) -> Selection:
 
 
 @contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send anything a C solver prints on file descriptor 1 to stderr (stdout is data only)."""
-    sys.stdout.flush()
+def _quiet_stdout() -> Iterator[None]:
+    """Discard what a C solver prints on file descriptor 1 (its banner): stdout carries data only.
+
+    Works at the descriptor level, so output from C code is caught too; the solver's verdict comes
+    back through its status, not its log.
+    """
     try:
-        fd = sys.stdout.fileno()
+        sys.stdout.flush()
     except (AttributeError, OSError, ValueError):
+        pass
+    try:
+        saved = os.dup(1)
+    except OSError:
         yield
         return
-    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(sys.stderr.fileno(), fd)
+        os.dup2(devnull, 1)
         yield
     finally:
-        sys.stdout.flush()
-        os.dup2(saved, fd)
+        os.dup2(saved, 1)
         os.close(saved)
+        os.close(devnull)
 
 
 def _milp(prob: _Problem, time_limit: float) -> Selection:
@@ -397,9 +404,9 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     limited = False
 
     def solve(problem: cp.Problem) -> None:
-        """Solve with HiGHS, keeping its output off stdout; note a stop at the time limit."""
+        """Solve with HiGHS, its banner discarded; note a stop at the time limit."""
         nonlocal limited
-        with _stdout_to_stderr(), warnings.catch_warnings():
+        with _quiet_stdout(), warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate" on a time-out
             problem.solve(solver=cp.HIGHS, verbose=False, time_limit=time_limit)
         if problem.status != "optimal":
