@@ -292,3 +292,11 @@ def test_face_centre_oracle_on_real_superquadrics(eps) -> None:
     assert np.allclose(s.radial_distance(P), 0.0, atol=1e-12)
     W = primitive_wrenches(P, -s.normals(P), 0.5, s.center, 1.0, 4)
     assert ferrari_canny(W).margin == pytest.approx(0.5 / np.sqrt(3), abs=1e-12)
+
+
+def test_metric_text_states_the_conventions() -> None:
+    """The plan's metric string names the edge convention, ρ and, for soft fingers, the torsion."""
+    from eegrasp.planner.closure import METRIC, metric
+
+    assert metric() == METRIC and "unit normal force" in METRIC and "largest semi-axis" in METRIC
+    assert "8 edges" in metric("point", 8) and "gamma" in metric("soft", 8)

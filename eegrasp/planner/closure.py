@@ -30,6 +30,14 @@ METRIC = (
 )
 
 
+def metric(model: str = "point", m: int | None = None) -> str:
+    """The `force_closure.metric` text for a plan: METRIC, with the edge count and soft-finger terms."""
+    text = METRIC if m is None else METRIC.replace("of m edges", f"of {m} edges")
+    if model == "soft":
+        text += "; soft finger: plus [n; ((p-c) x n +/- gamma n) / rho] per contact (torsion about the normal)"
+    return text
+
+
 @dataclass(frozen=True)
 class Closure:
     """Result of a force-closure test: whether it holds, the ε margin (0 when not) and the wrench rank."""
