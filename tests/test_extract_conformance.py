@@ -344,3 +344,15 @@ def test_tight_branch_and_bound_equals_exhaustive(rosee: Path) -> None:
     best = sorted(full, key=lambda t: (-t[0], t[1]))[:3]
     assert [(c.quality, c.order) for c in fast] == best
     assert 10 * mesh_fast < ctx.collider.mesh_calls - mesh_fast  # and it saved most mesh queries
+
+
+def test_two_finger_mimic_without_grid(rosee: Path) -> None:
+    """Without the grid the best loose state is within 1e-3 m of 0.77367 m (design §6)."""
+    from eegrasp.primitives import ExtractSettings, extract_primitives
+
+    for seed in (0, 1, 2):
+        ps = extract_primitives(_hand("two_finger_mimic"), ExtractSettings(seed=seed, grid_max_dof=0))
+        (pl,) = ps.of_type("pinchLoose")
+        assert len(pl.states) == 3
+        assert pl.states[0].optional["distance"] == pytest.approx(0.77367, abs=1e-3)
+        assert float(pl.states[0].positions[0]) < 0.5
