@@ -148,3 +148,11 @@ def main() -> None:
     except KeyboardInterrupt:
         sys.stderr.write("eegrasp: interrupted\n")
         sys.exit(130)
+    except Exception as exc:  # a bug: one clear line, the traceback only on request
+        import os
+
+        if os.environ.get("EEGRASP_DEBUG"):
+            raise
+        sys.stderr.write(f"eegrasp: internal error: {type(exc).__name__}: {exc} "
+                         "(a bug; rerun with EEGRASP_DEBUG=1 for the traceback and report it)\n")
+        sys.exit(1)
