@@ -1,0 +1,76 @@
+"""Primitive decomposition (paper eqs. 2, 17, 18): motor vector q → intention/intensity η.
+
+Eq. 18 (the L1 problem `min ‖η‖₁ s.t. Pη = q, η_L ≤ η ≤ η_U`) is an LP solved by HiGHS through
+`scipy.optimize.linprog`, with η split into its positive and negative parts so the objective is
+linear. When it is infeasible (q outside the primitives' span or bounds) the bounded least-squares
+eq. 17 (`scipy.optimize.lsq_linear`) is the fallback and its residual is reported.
+
+The split η = α·β (the paper leaves it open): intensity β = |η| clipped to [0, 1] is the fraction
+of the primitive's stroke (0 % open, 100 % = its vector), intention α = η/β is its signed weight
+(1 for a primitive run forwards, −1 backwards — only grasp deltas run backwards —, 0 when unused;
+|α| > 1 only when the bounds let η exceed one stroke).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog, lsq_linear
+
+ETA_ZERO = 1e-12
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """η for one motor vector, how it was found, and how well P·η reproduces q."""
+
+    eta: np.ndarray  # (Nv,)
+    method: str  # "l1" (eq. 18) or "least_squares" (eq. 17 fallback)
+    residual: float  # ‖P η − q‖₂
+
+    @property
+    def intensity(self) -> np.ndarray:
+        """β: the fraction of each primitive's stroke, in [0, 1]."""
+        return np.clip(np.abs(self.eta), 0.0, 1.0)
+
+    @property
+    def intention(self) -> np.ndarray:
+        """α = η / β: signed weight of each primitive (0 where the primitive is unused)."""
+        beta = self.intensity
+        out = np.zeros_like(self.eta)
+        used = beta > ETA_ZERO
+        out[used] = self.eta[used] / beta[used]
+        return out
+
+
+def decompose(
+    P: np.ndarray, q: np.ndarray, lower: float | np.ndarray = 0.0, upper: float | np.ndarray = 1.0,
+    tol: float = 1e-9,
+) -> Decomposition:
+    """Decompose q (na,) on the columns of P (na, Nv) by eq. 18, falling back to eq. 17."""
+    P = np.asarray(P, dtype=float)
+    q = np.asarray(q, dtype=float)
+    nv = P.shape[1]
+    lo = np.broadcast_to(np.asarray(lower, dtype=float), (nv,))
+    hi = np.broadcast_to(np.asarray(upper, dtype=float), (nv,))
+    if nv == 0:
+        return Decomposition(np.zeros(0), "least_squares", float(np.linalg.norm(q)))
+    # η = η⁺ − η⁻, η⁺ ∈ [max(lo,0), max(hi,0)], η⁻ ∈ [max(−hi,0), max(−lo,0)]; min Σ η⁺ + η⁻.
+    bounds = [(max(lo[k], 0.0), max(hi[k], 0.0)) for k in range(nv)]
+    bounds += [(max(-hi[k], 0.0), max(-lo[k], 0.0)) for k in range(nv)]
+    res = linprog(
+        c=np.ones(2 * nv), A_eq=np.hstack([P, -P]), b_eq=q, bounds=bounds, method="highs",
+        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    )
+    if res.status == 0:
+        eta = res.x[:nv] - res.x[nv:]
+        eta = np.clip(eta, lo, hi)
+        eta[np.abs(eta) < ETA_ZERO] = 0.0
+        residual = float(np.linalg.norm(P @ eta - q))
+        if residual <= max(tol, 1e-9 * (1.0 + float(np.linalg.norm(q)))):
+            return Decomposition(eta + 0.0, "l1", residual)
+    lsq = lsq_linear(P, q, bounds=(lo, hi), method="bvls", tol=1e-12)
+    eta = np.asarray(lsq.x, dtype=float)
+    eta[np.abs(eta) < ETA_ZERO] = 0.0
+    return Decomposition(eta + 0.0, "least_squares", float(np.linalg.norm(P @ eta - q)))
