@@ -34,14 +34,16 @@ BIG = 1e6  # stands for "no bound" inside parameters, which cannot be infinite
 
 
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Deterministic orthonormal tangents (t1, t2) of a unit normal, t1 ⟂ the least-aligned axis."""
+    """Deterministic tangents: t1 = the least-aligned axis (ties → lower index) projected, t2 = n × t1.
+
+    The same convention as the force-closure wrenches, so the plan's pyramid is the one its margin
+    was measured on.
+    """
     n = np.asarray(normal, dtype=float)
-    axis = np.zeros(3)
-    axis[int(np.argmin(np.abs(n)))] = 1.0
-    t1 = np.cross(n, axis)
+    k = int(np.argmin(np.abs(n) + np.arange(3) * 1e-12))
+    t1 = np.eye(3)[k] - n[k] * n
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
-    return t1, t2
+    return t1, np.cross(n, t1)
 
 
 def pyramid_edges(normal: np.ndarray, mu: float, m: int) -> np.ndarray:
