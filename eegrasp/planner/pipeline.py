@@ -28,6 +28,7 @@ from eegrasp.planner.regions import (
     contact_regions,
     first_contact_order,
     penetrating_links,
+    shared_actuator_stops,
     validity_reason,
 )
 from eegrasp.planner.select import select_contacts
@@ -189,7 +190,7 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
 
     ws = fingertip_workspaces(hand, s.samples, s.seed)
     t["workspaces"] = time.perf_counter()
-    regions = contact_regions(hand, ws, sq.radial_distance, s.gap)
+    regions = shared_actuator_stops(hand, contact_regions(hand, ws, sq.radial_distance, s.gap))
     order = first_contact_order(regions)
     t["regions"] = time.perf_counter()
 

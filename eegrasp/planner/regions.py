@@ -315,3 +315,28 @@ def penetrating_links(
         if depth > gap:
             out.append((link, depth))
     return sorted(out, key=lambda t: hand.link_index[t[0]])
+
+
+def shared_actuator_stops(hand: Any, regions: tuple[Region, ...], tol: float = 1e-6) -> tuple[Region, ...]:
+    """Fingers sharing one actuator stop together: only those touching at the earliest stroke keep contact.
+
+    A parallel gripper's two jaws close on one motor; the motor stops when the first jaw touches, so a
+    jaw whose own first contact lies further along the stroke never reaches the object.
+    """
+    fingers = {f.name: f for f in hand.fingers}
+    out = list(regions)
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i, r in enumerate(regions):
+        ids = tuple(int(a) for a in fingers[r.finger].actuator_ids)
+        if len(ids) == 1 and not r.empty and r.stroke_at_contact is not None:
+            groups.setdefault(ids, []).append(i)
+    for members in groups.values():
+        first = min(regions[i].stroke_at_contact for i in members)  # type: ignore[type-var]
+        leader = next(regions[i].finger for i in members if regions[i].stroke_at_contact == first)
+        for i in members:
+            r = regions[i]
+            if r.stroke_at_contact - first > tol:  # type: ignore[operator]
+                na = r.qa.shape[1]
+                out[i] = Region(r.finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), r.crossings, None,
+                                r.sampled_on_surface, f"its motor stops when {leader} touches first")
+    return tuple(out)
