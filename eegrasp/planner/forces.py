@@ -12,7 +12,7 @@ object; f the forces the fingers apply on it).
 
 Equilibrium leaves internal forces free, so the objective is the regulariser
 `‖f‖² + Σ (m_i/ρ)²` (minimal grip force): strictly convex in the forces and moments, hence a
-unique solution. When equilibrium is infeasible, a second problem (`min ‖G f + w‖² + 10⁻⁶ ‖f‖²`
+unique solution. When equilibrium is infeasible, a second problem (`min ‖G f + w‖² + 10⁻¹⁰ ‖f‖²`
 under the same cones and limits) gives the smallest residual for the report.
 
 Both problems are cvxpy problems built once per shape (contacts, edges, actuators, model) with
@@ -31,6 +31,7 @@ import numpy as np
 from scipy import sparse
 
 BIG = 1e6  # stands for "no bound" inside parameters, which cannot be infinite
+NEAREST_REG = 1e-10  # regulariser weight of the nearest-residual problem (small: the residual comes first)
 
 
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +151,7 @@ class ForceSolver:
             cons += [t <= cp.multiply(p["gamma"], fn), -t <= cp.multiply(p["gamma"], fn)]
             reg = reg + cp.sum_squares(p["irho"] * t)
         balance = cp.Problem(cp.Minimize(reg), [*cons, p["A"] @ x + p["w"] == 0])
-        nearest = cp.Problem(cp.Minimize(cp.sum_squares(p["A"] @ x + p["w"]) + 1e-6 * reg), cons)
+        nearest = cp.Problem(cp.Minimize(cp.sum_squares(p["A"] @ x + p["w"]) + NEAREST_REG * reg), cons)
         return _Built(x, p, balance, nearest)
 
     def _solve_cvxpy(
@@ -281,7 +282,7 @@ def _solve_clarabel(
     status = str(sol.status)
     if status in ("Solved", "AlmostSolved"):
         return np.asarray(sol.x), True, status
-    P2 = 2.0 * (A.T @ A + 1e-6 * R)
+    P2 = 2.0 * (A.T @ A + NEAREST_REG * R)
     sol2 = clarabel.DefaultSolver(
         sparse.csc_matrix(np.triu(P2)), 2.0 * A.T @ w, sparse.csc_matrix(Gin), hin,
         [clarabel.NonnegativeConeT(len(hin))], settings,
