@@ -1,1 +1,1 @@
-"""The two-phase grasp planner: workspaces, contact regions, force closure, forces, motors, primitives."""
+"""The two-phase planner: workspaces, contact regions, closure, selection, forces, motors, decomposition."""
