@@ -133,3 +133,20 @@ def test_unreachable_vector_falls_back_to_bounded_least_squares():
     assert d.method == "least_squares"
     assert d.eta[0] == pytest.approx(1.0)
     assert d.residual == pytest.approx(0.3)
+
+
+def test_stacked_decomposition_equals_one_by_one():
+    """One block-diagonal LP gives each vector's own L1 optimum (the objective separates)."""
+    from eegrasp.planner.decompose import decompose_many
+
+    qs = [np.array([0.45, 0.3, 0.0, 0.4]), np.array([-0.09, 0.0, 0.0, 0.0]), np.array([0.36, 0.3, 0.1, 0.4])]
+    bounds = [(0.0, 1.0), (-1.0, 1.0), (0.0, 1.0)]
+    many = decompose_many(HERI_P, qs, bounds)
+    for d, q, (lo, hi) in zip(many, qs, bounds, strict=True):
+        one = decompose(HERI_P, q, lo, hi)
+        assert np.abs(d.eta).sum() == pytest.approx(np.abs(one.eta).sum(), abs=1e-9)
+        np.testing.assert_allclose(HERI_P @ d.eta, q, atol=1e-9)
+    # an unreachable vector makes the stack fall back to per-vector answers
+    bad = decompose_many(HERI_P[:, :4], [np.array([1.2, 0, 0, 0]), np.array([0.45, 0, 0, 0])],
+                         [(0.0, 1.0), (0.0, 1.0)])
+    assert [d.method for d in bad] == ["least_squares", "l1"]

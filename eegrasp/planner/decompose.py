@@ -74,3 +74,38 @@ def decompose(
     eta = np.asarray(lsq.x, dtype=float)
     eta[np.abs(eta) < ETA_ZERO] = 0.0
     return Decomposition(eta + 0.0, "least_squares", float(np.linalg.norm(P @ eta - q)))
+
+
+def decompose_many(
+    P: np.ndarray, qs: list[np.ndarray], bounds: list[tuple[float, float]], tol: float = 1e-9
+) -> list[Decomposition]:
+    """Decompose several motor vectors at once: one block-diagonal LP (the L1 objective separates,
+    so its optimum is every vector's own optimum), falling back to one `decompose` per vector."""
+    P = np.asarray(P, dtype=float)
+    na, nv = P.shape
+    k = len(qs)
+    if nv == 0 or k == 0:
+        return [decompose(P, q, lo, hi, tol) for q, (lo, hi) in zip(qs, bounds, strict=True)]
+    A = np.zeros((k * na, 2 * k * nv))
+    bnds: list[tuple[float, float]] = []
+    for i, (lo, hi) in enumerate(bounds):
+        A[i * na : (i + 1) * na, 2 * i * nv : (2 * i + 1) * nv] = P
+        A[i * na : (i + 1) * na, (2 * i + 1) * nv : (2 * i + 2) * nv] = -P
+        bnds += [(max(lo, 0.0), max(hi, 0.0))] * nv + [(max(-hi, 0.0), max(-lo, 0.0))] * nv
+    res = linprog(
+        c=np.ones(2 * k * nv), A_eq=A, b_eq=np.concatenate([np.asarray(q, float) for q in qs]), bounds=bnds,
+        method="highs", options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    )
+    if res.status != 0:
+        return [decompose(P, q, lo, hi, tol) for q, (lo, hi) in zip(qs, bounds, strict=True)]
+    out = []
+    for i, (q, (lo, hi)) in enumerate(zip(qs, bounds, strict=True)):
+        x = res.x[2 * i * nv : (2 * i + 2) * nv]
+        eta = np.clip(x[:nv] - x[nv:], lo, hi)
+        eta[np.abs(eta) < ETA_ZERO] = 0.0
+        q = np.asarray(q, dtype=float)
+        residual = float(np.linalg.norm(P @ eta - q))
+        if residual > max(tol, 1e-9 * (1.0 + float(np.linalg.norm(q)))):
+            return [decompose(P, q, lo, hi, tol) for q, (lo, hi) in zip(qs, bounds, strict=True)]
+        out.append(Decomposition(eta + 0.0, "l1", residual))
+    return out

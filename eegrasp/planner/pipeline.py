@@ -20,7 +20,7 @@ import numpy as np
 
 from eegrasp.errors import InputError
 from eegrasp.planner.closure import METRIC
-from eegrasp.planner.decompose import Decomposition, decompose
+from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
 from eegrasp.planner.motors import motor_targets
 from eegrasp.planner.regions import (
@@ -176,7 +176,8 @@ def plan_grasp(hand: Any, obj: Any, wrench: np.ndarray, primitives: Sequence[Pri
 
 def _decompose_all(P: np.ndarray, motors: dict[str, np.ndarray]) -> dict[str, Decomposition]:
     """η of the pre-grasp, grasp (a delta: may be negative) and final motor vectors."""
-    return {k: decompose(P, motors[k], *ETA_BOUNDS[k]) for k in ("pregrasp", "grasp", "final")}
+    keys = ("pregrasp", "grasp", "final")
+    return dict(zip(keys, decompose_many(P, [motors[k] for k in keys], [ETA_BOUNDS[k] for k in keys]), strict=True))
 
 
 def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[PrimitiveColumn, ...]) -> PlanResult:
@@ -236,13 +237,14 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
         warnings.append("not in force closure: nearest combination kept"
                         + (" (two point contacts cannot resist torque about the line through them)"
                            if len(chosen) == 2 and not soft else ""))
+    qj = hand.joint_positions(q_pre[None, :])
     exclude = {f.tip for f in cf} | {f.contact_link for f in cf}
-    pen = tuple(penetrating_links(hand, q_pre, sq.radial_distance, s.gap, exclude))
+    poses = np.asarray(hand.fk_joints(qj), dtype=float)[0]
+    pen = tuple(penetrating_links(hand, q_pre, sq.radial_distance, s.gap, exclude, poses))
     for link, depth in pen:
         warnings.append(f"link {link} penetrates the object by {depth * 1e3:.1f} mm at the pre-grasp configuration")
 
     # grasp phase: forces (eq. 19) with J·T at the pre-grasp configuration
-    qj = hand.joint_positions(q_pre[None, :])
     T = np.asarray(hand.transmission(q_pre[None, :]), dtype=float)[0]
     J = np.array([np.asarray(hand.joint_point_jacobian(qj, f.contact_link, f.contact_offset), float)[0] @ T
                   for f in cf])

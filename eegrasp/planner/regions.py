@@ -5,8 +5,8 @@ Each workspace point is classified by the object's radial distance d (negative i
 superquadric" with gap g.
 
 1-actuator fingers: every sign change of d along the sweep (open → closed) is a crossing, refined on
-the actuator value to |d| ≤ 1e-12 m by a batched Brent-style search (a 64-section pass, then
-bracketed secant steps; every step is ONE FK batch for all fingers, since FK calls dominate). A finger
+the actuator value to |d| ≤ 1e-12 m by a batched Brent-style search (bracketed secant steps; every
+step is ONE FK batch for all fingers, since FK calls dominate the cost). A finger
 closing on an object stops at its first contact, so its region is that first entering crossing
 (sampled points past it are reachable only through the object; they are counted, not kept). A
 finger that is already inside at the open pose has no region.
@@ -21,7 +21,7 @@ First-contact order: 1-actuator fingers ranked by the fraction of their stroke a
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -84,6 +84,24 @@ class _Bracket:
     entering: bool
     x: float = float("nan")
     dx: float = float("inf")
+    point: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    hist: list[tuple[float, float]] = field(default_factory=list)  # every (q, d) evaluated
+
+    def guess(self) -> float:
+        """Next estimate of the root: inverse interpolation (q as a cubic in d) through the 4 evaluated
+        points nearest the root when it falls inside the bracket, else the false-position point."""
+        lo, hi = min(self.a, self.b), max(self.a, self.b)
+        pts = sorted({*self.hist, (self.a, self.da), (self.b, self.db)}, key=lambda t: abs(t[1]))[:4]
+        ds = np.array([t[1] for t in pts])
+        if len(pts) >= 3 and len(set(ds.tolist())) == len(ds):
+            xs = np.array([t[0] for t in pts])
+            x = 0.0
+            for i in range(len(ds)):  # Lagrange form at d = 0
+                others = np.delete(ds, i)
+                x += xs[i] * float(np.prod(others / (others - ds[i])))
+            if lo < x < hi:
+                return x
+        return self.a - self.da * (self.b - self.a) / (self.db - self.da)
 
 
 def _evaluate(hand: Any, brackets: list[_Bracket], values: np.ndarray, distance: DistanceFn) -> tuple[
@@ -115,7 +133,7 @@ def _evaluate(hand: Any, brackets: list[_Bracket], values: np.ndarray, distance:
     return d, pts
 
 
-def _narrow(br: _Bracket, xs: np.ndarray, ds: np.ndarray) -> None:
+def _narrow(br: _Bracket, xs: np.ndarray, ds: np.ndarray, pts: np.ndarray) -> None:
     """Keep the first sign change of d in [a, xs…, b] (ordered from a) as the new bracket."""
     order = np.argsort((xs - br.a) / (br.b - br.a))
     X = np.concatenate([[br.a], xs[order], [br.b]])
@@ -123,44 +141,39 @@ def _narrow(br: _Bracket, xs: np.ndarray, ds: np.ndarray) -> None:
     pos = D > 0.0
     k = int(np.flatnonzero(pos[:-1] != pos[1:])[0])
     br.a, br.b, br.da, br.db = float(X[k]), float(X[k + 1]), float(D[k]), float(D[k + 1])
+    br.hist += [(float(x), float(v)) for x, v in zip(xs, ds, strict=True)]
     best = int(np.argmin(np.abs(ds)))
     if abs(ds[best]) < abs(br.dx):
-        br.x, br.dx = float(xs[best]), float(ds[best])
+        br.x, br.dx, br.point = float(xs[best]), float(ds[best]), pts[best].copy()
+
+
+STEPS = np.array([-1e-2, -1e-3, -1e-4, 0.0, 1e-4, 1e-3, 1e-2])  # probe offsets around the secant point
 
 
 def refine_crossings(
-    hand: Any, brackets: list[_Bracket], distance: DistanceFn, sections: int = 64, d_tol: float = 1e-12,
-    max_iter: int = 12,
+    hand: Any, brackets: list[_Bracket], distance: DistanceFn, d_tol: float = 1e-12, max_iter: int = 12,
 ) -> list[tuple[float, np.ndarray, float]]:
-    """Refine every bracket to |d| ≤ d_tol: one multi-section pass, then safeguarded secant steps.
+    """Refine every bracket to |d| ≤ d_tol by bracketed secant steps, all fingers in one FK batch per step.
 
-    A Brent-style root search done for all fingers at once: each step evaluates, per bracket, the
-    false-position point and two points a hair on either side of it, so the sign change stays
-    bracketed while the secant converges superlinearly; every step is a single batched FK call.
-    Returns (q, point, d) per bracket.
+    A Brent-style root search: each step evaluates, per bracket, an inverse-interpolation estimate
+    (false position on the first step, a cubic through the nearest evaluated points afterwards) and
+    probes at ±10⁻⁴, 10⁻³, 10⁻² of the bracket width around it, so the sign change stays bracketed
+    while the estimate converges superlinearly (typically 2 steps from a 120-sample sweep, i.e. 2 FK
+    calls for the whole hand). Returns (q, point, d) per bracket.
     """
-    if not brackets:
-        return []
-    t = np.arange(1, sections + 1) / (sections + 1)
-    vals = np.array([br.a + t * (br.b - br.a) for br in brackets])
-    d, _ = _evaluate(hand, brackets, vals, distance)
-    for i, br in enumerate(brackets):
-        _narrow(br, vals[i], d[i])
     for _ in range(max_iter):
         live = [br for br in brackets if abs(br.dx) > d_tol and abs(br.b - br.a) > 1e-15]
         if not live:
             break
-        vals = np.empty((len(live), 3))
+        vals = np.empty((len(live), len(STEPS)))
         for i, br in enumerate(live):
-            x = br.a - br.da * (br.b - br.a) / (br.db - br.da)
-            h = max(1e-3 * abs(br.b - br.a), 1e-15)
+            x = br.guess()
             lo, hi = min(br.a, br.b), max(br.a, br.b)
-            vals[i] = np.clip([x - h, x, x + h], lo, hi)
-        d, _ = _evaluate(hand, live, vals, distance)
+            vals[i] = np.clip(x + STEPS * abs(br.b - br.a), lo, hi)
+        d, pts = _evaluate(hand, live, vals, distance)
         for i, br in enumerate(live):
-            _narrow(br, vals[i], d[i])
-    d, pts = _evaluate(hand, brackets, np.array([[br.x] for br in brackets]), distance)
-    return [(br.x, pts[i, 0].copy(), float(d[i, 0])) for i, br in enumerate(brackets)]
+            _narrow(br, vals[i], d[i], pts[i])
+    return [(br.x, br.point, br.dx) for br in brackets]
 
 
 def _sweep_brackets(finger: Any, ws: Workspace, d: np.ndarray) -> list[_Bracket]:
@@ -297,10 +310,15 @@ def _shape_points(shape: Any) -> np.ndarray:
 
 
 def penetrating_links(
-    hand: Any, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str]
+    hand: Any, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str],
+    poses: np.ndarray | None = None,
 ) -> list[tuple[str, float]]:
-    """Links (not in `exclude`) whose collision geometry is deeper than `gap` inside the object."""
-    poses = np.asarray(hand.fk(np.asarray(qa, float)[None, :]), float)[0]
+    """Links (not in `exclude`) whose collision geometry is deeper than `gap` inside the object.
+
+    `poses` (n_links, 4, 4): the link poses at `qa` when the caller already has them.
+    """
+    if poses is None:
+        poses = np.asarray(hand.fk(np.asarray(qa, float)[None, :]), float)[0]
     out: list[tuple[str, float]] = []
     for link, shapes in (hand.collision or {}).items():
         if link in exclude or not shapes:

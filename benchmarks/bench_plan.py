@@ -1,0 +1,94 @@
+"""Planner speed: in-process p50 per HERI II pose, per-stage split, exact vs milp, `eegrasp plan` wall time.
+
+Run: `PYTHONPATH=. python benchmarks/bench_plan.py [--repeat N] [--primitives FILE]`. Prints figures; asserts
+nothing (goals: in-process p50 < 20 ms after warm-up, end to end < 1.5 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from eegrasp.hand import load_hand  # noqa: E402
+from eegrasp.objects.io import load_object  # noqa: E402
+from eegrasp.planner.pipeline import Planner, PlanSettings, PrimitiveColumn  # noqa: E402
+
+OBJECTS = sorted((REPO / "objects").glob("*.yaml"))
+
+
+def heri_columns() -> list[PrimitiveColumn]:
+    """HERI II's five primitives (trig per finger at the upper limit, pinchTight[finger_2,thumb])."""
+    up = [0.9, 0.9, 0.9, 1.3]
+    names = ["finger_1", "finger_2", "finger_3", "thumb"]
+    cols = [PrimitiveColumn(f"trig[{n}]", "trig", (n,), np.eye(4)[i] * up[i]) for i, n in enumerate(names)]
+    cols.append(PrimitiveColumn("pinchTight[finger_2,thumb]", "pinchTight", ("finger_2", "thumb"),
+                                np.array([0.0, 0.9, 0.0, 0.52])))
+    return cols
+
+
+def in_process(hand, settings: PlanSettings, obj: Path, repeat: int) -> tuple[float, dict[str, float], object]:
+    """p50 wall time (ms) of Planner.plan after one warm-up call, the median stage split, the last result."""
+    spec = load_object(obj)
+    planner = Planner(settings)
+    cols = heri_columns()
+    res = planner.plan(hand, spec.superquadric, spec.external_wrench(), cols)  # warm-up: builds solvers
+    times, stages = [], []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = planner.plan(hand, spec.superquadric, spec.external_wrench(), cols)
+        times.append((time.perf_counter() - t) * 1e3)
+        stages.append(res.timing_ms)
+    split = {k: statistics.median(s[k] for s in stages) for k in stages[0]}
+    return statistics.median(times), split, res
+
+
+def end_to_end(args: list[str], repeat: int = 3) -> float:
+    """Median wall time (s) of `python -m eegrasp plan ARGS` (a fresh process each time)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "eegrasp", "plan", *args], cwd=REPO, env=env, check=True,
+                       capture_output=True)
+        out.append(time.perf_counter() - t)
+    return statistics.median(out)
+
+
+def main() -> None:
+    """Print the figures."""
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--primitives", help="primitives file for the end-to-end runs (default: extracted on the fly)")
+    a = ap.parse_args()
+    hand = load_hand(REPO / "profiles" / "heri_ii.yaml")
+    print(f"HERI II, {a.repeat} runs after warm-up, per object (ms):")
+    print(f"{'object':<12}{'status':<10}{'p50':>7}  {'workspaces':>10}{'regions':>9}{'selection':>10}"
+          f"{'forces':>8}{'motors':>8}{'decomp':>8}   exact ε / ms   milp ε / ms")
+    for obj in OBJECTS:
+        p50, split, res = in_process(hand, PlanSettings(), obj, a.repeat)
+        p50m, _, resm = in_process(hand, PlanSettings(contact_method="milp"), obj, max(3, a.repeat // 5))
+        print(f"{obj.stem:<12}{res.status:<10}{p50:7.2f}  {split['workspaces']:10.2f}{split['regions']:9.2f}"
+              f"{split['selection']:10.2f}{split['forces']:8.2f}{split['motors']:8.2f}{split['decomposition']:8.2f}"
+              f"   {res.margin:.5f} / {split['selection']:.2f}   {resm.margin:.5f} / "
+              f"{resm.timing_ms['selection']:.2f}")
+    if a.repeat < 0:
+        return
+    base = ["profiles/heri_ii.yaml", "objects/object01.yaml", "--no-timing"]
+    if a.primitives:
+        wall = end_to_end([*base, "--primitives", a.primitives])
+        print(f"eegrasp plan (end to end, --primitives {a.primitives}): {wall:.2f} s")
+    print(f"eegrasp plan (end to end, primitives extracted on the fly): {end_to_end(base):.2f} s")
+
+
+if __name__ == "__main__":
+    main()
