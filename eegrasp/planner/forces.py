@@ -24,11 +24,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import clarabel
-import cvxpy as cp
 import numpy as np
 from scipy import sparse
+
+if TYPE_CHECKING:
+    import cvxpy as cp
 
 BIG = 1e6  # stands for "no bound" inside parameters, which cannot be infinite
 NEAREST_REG = 1e-10  # regulariser weight of the nearest-residual problem (small: the residual comes first)
@@ -124,6 +127,8 @@ class ForceSolver:
 
     def _build(self, n: int, na: int) -> _Built:
         """Build the equilibrium QP and the nearest-residual QP for n contacts and na actuators."""
+        import cvxpy as cp  # only this backend needs it (its import costs ~0.3 s)
+
         m = self.cone_edges
         nl = n * m
         nt = n if self.soft else 0
@@ -226,6 +231,8 @@ class ForceSolver:
 
 def _run(problem: cp.Problem, solver: str) -> bool:
     """Solve quietly; True when the solver reports an (accurate or nearly) optimal point."""
+    import cvxpy as cp
+
     try:
         problem.solve(solver=solver, verbose=False)
     except cp.SolverError:

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
 
 @dataclass(frozen=True)
@@ -51,6 +50,8 @@ def finger_samples(hand: Any, actuator_ids: tuple[int, ...], n: int, seed: int) 
         start, end = open_end(float(lo[0]), float(hi[0]))
         qa[:, actuator_ids[0]] = np.linspace(start, end, n)
         return qa
+    from scipy.stats import qmc  # lazy: scipy.stats costs ~0.2 s to import
+
     with warnings.catch_warnings():  # Sobol warns when n is not a power of two; balance is not needed
         warnings.simplefilter("ignore", UserWarning)
         u = qmc.Sobol(d=len(actuator_ids), scramble=True, seed=np.random.default_rng(seed)).random(n)
