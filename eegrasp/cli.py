@@ -152,17 +152,19 @@ def plan(
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object, parse_pose
     from eegrasp.plan import dumps_plan, plan_document
-    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, primitive_columns
+    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, check_settings, primitive_columns
 
     settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed,
                             contact_method=contact_method, contact_model=contact_model,
                             torsion_friction=torsion_friction, require_force_closure=require_force_closure)
-    if not profile.is_file():
-        raise InputError.at(profile, None, "no such file", "give the path of a hand profile")
-    hand = load_hand(profile, srdf=srdf, packages=parse_packages(package))
+    check_settings(settings)
+    explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
+    new_pose = parse_pose(pose) if pose is not None else None
+    packages = parse_packages(package)
+    hand = load_hand(profile, srdf=srdf, packages=packages)
     check_hand(hand, settings, profile)
-    spec = load_object(obj, parse_pose(pose) if pose is not None else None)
-    load = np.array(parse_wrench(wrench)) if wrench is not None else spec.external_wrench()
+    spec = load_object(obj, new_pose)
+    load = explicit if explicit is not None else spec.external_wrench()
     if primitives is not None:
         from eegrasp.primitives import load_primitives
 

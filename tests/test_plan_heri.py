@@ -76,6 +76,15 @@ def test_three_or_more_fingertips_grasp_in_force_closure(heri, name, fingers):
     assert all(doc["motors"]["grasp"][i] > 0 for i in range(4) if doc["motors"]["pregrasp"][i] > 0)
 
 
+@pytest.mark.parametrize("name", ["sphere", "box", "cylinder", "ellipsoid"])
+@pytest.mark.parametrize("model", ["point", "soft"])
+def test_shipped_shapes_plan_and_pass_every_rule(heri, name, model):
+    """Every shipped shape HERI II reaches gives an ok plan valid by every rule, both contact models."""
+    doc = plan_doc(heri, name, PlanSettings(contact_model=model))
+    assert doc["status"] == "ok"
+    assert len(doc["contacts"]) >= 3 and doc["force_closure"]["holds"] is True
+
+
 def test_object03_pinch_is_not_force_closure_and_friction_decides_balance(heri, tmp_path):
     """Object 03: only finger_2 and the thumb reach (two point contacts: never force closure).
 

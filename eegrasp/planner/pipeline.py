@@ -115,8 +115,8 @@ def primitive_columns(primitives: Sequence[Any], n_actuators: int, source: objec
     return tuple(cols)
 
 
-def check_hand(hand: Any, settings: PlanSettings, source: object) -> None:
-    """Refuse (exit 2) a hand without what the planner needs: stiffness, friction, opposing finger."""
+def check_settings(settings: PlanSettings) -> None:
+    """Refuse (exit 2) settings outside their domain, before any file is read."""
     if settings.contact_method not in CONTACT_METHODS:
         raise InputError.at("--contact-method", None, f"unknown method {settings.contact_method!r}",
                             "use exact or milp")
@@ -129,6 +129,13 @@ def check_hand(hand: Any, settings: PlanSettings, source: object) -> None:
         raise InputError.at("--cone-edges", None, f"{settings.cone_edges} edges", "use at least 3 (default 8)")
     if not (np.isfinite(settings.gap) and settings.gap >= 0):
         raise InputError.at("--gap", None, f"gap {settings.gap}", "use a length ≥ 0 (paper: 3 mm)")
+    if settings.torsion_friction is not None and not settings.torsion_friction >= 0:
+        raise InputError.at("--torsion-friction", None, f"{settings.torsion_friction}", "use a length ≥ 0 (m)")
+
+
+def check_hand(hand: Any, settings: PlanSettings, source: object) -> None:
+    """Refuse (exit 2) a hand without what the planner needs: stiffness, friction, opposing finger."""
+    check_settings(settings)
     k = hand.data.stiffness
     if k is None or np.shape(k) != (hand.n_actuators,) or not np.all(np.asarray(k, float) > 0):
         raise InputError.at(source, "stiffness", "the planner needs one positive stiffness per actuator",
@@ -145,8 +152,6 @@ def check_hand(hand: Any, settings: PlanSettings, source: object) -> None:
             raise InputError.at(source, f"fingers.{f.name}.torsion_friction",
                                 "the soft-finger model needs a torsional friction coefficient",
                                 "add `torsion_friction:` (m) to the profile or pass --torsion-friction")
-    if settings.torsion_friction is not None and not settings.torsion_friction >= 0:
-        raise InputError.at("--torsion-friction", None, f"{settings.torsion_friction}", "use a length ≥ 0 (m)")
 
 
 @dataclass
