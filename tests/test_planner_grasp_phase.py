@@ -150,3 +150,24 @@ def test_stacked_decomposition_equals_one_by_one():
     bad = decompose_many(HERI_P[:, :4], [np.array([1.2, 0, 0, 0]), np.array([0.45, 0, 0, 0])],
                          [(0.0, 1.0), (0.0, 1.0)])
     assert [d.method for d in bad] == ["least_squares", "l1"]
+
+
+def test_contact_jacobians_match_the_hand_api():
+    """One-pose Jacobians equal the hand's own joint_point_jacobian (HERI II and tri_dex, random poses)."""
+    from eegrasp.hand import load_hand
+    from eegrasp.planner.motors import contact_jacobians
+    from tests.conftest import PROFILES
+
+    rng = np.random.default_rng(0)
+    for name in ("heri_ii.yaml", "tri_dex.yaml", "two_finger.yaml"):
+        hand = load_hand(PROFILES / name)
+        qa = hand.actuator_lower + rng.random(hand.n_actuators) * (hand.actuator_upper - hand.actuator_lower)
+        qj = hand.joint_positions(qa[None, :])
+        poses = hand.fk_joints(qj)[0]
+        pts, J = contact_jacobians(hand, poses, list(hand.fingers))
+        for k, f in enumerate(hand.fingers):
+            np.testing.assert_allclose(pts[k], hand.contact_points(qa[None, :], f.name)[0], atol=1e-12)
+            ref = hand.joint_point_jacobian(qj, f.contact_link, f.contact_offset)[0]
+            np.testing.assert_allclose(J[k], ref, atol=1e-12)
+            _, Ja = hand.point_jacobian(qa[None, :], f.contact_link, f.contact_offset)
+            np.testing.assert_allclose(J[k] @ hand.transmission(qa[None, :])[0], Ja[0], atol=1e-9)

@@ -8,6 +8,7 @@ already returns J·T = ∂p/∂q_a, so τ_a = Σ_i (J_i T)ᵀ f_i.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,3 +52,24 @@ def motor_targets(
     final = np.clip(raw, lower, upper)
     clipped = float(np.max(np.abs(final - raw), initial=0.0))
     return MotorTargets(tau_a + 0.0, delta + 0.0, final + 0.0, clipped)
+
+
+def contact_jacobians(hand: Any, poses: np.ndarray, fingers: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Planning points (n, 3) and geometric Jacobians J (n, 3, nj) of several fingers from ONE set of
+    link poses (n_links, 4, 4): column j is z_j × (p − o_j) for a revolute joint, z_j for a prismatic
+    one (z_j, o_j: the joint's axis and origin in the child link's frame), zero off the finger's path."""
+    nj = len(hand.joints)
+    pts = np.empty((len(fingers), 3))
+    J = np.zeros((len(fingers), 3, nj))
+    for k, f in enumerate(fingers):
+        T = poses[hand.link_index[f.contact_link]]
+        p = T[:3, :3] @ np.asarray(f.contact_offset, dtype=float) + T[:3, 3]
+        pts[k] = p
+        for i in hand.path_joints(f.contact_link):
+            jt = hand.joints[i]
+            if jt.type == "fixed":
+                continue
+            Tc = poses[hand.link_index[jt.child]]
+            z = Tc[:3, :3] @ np.asarray(jt.axis, dtype=float)
+            J[k, :, i] = z if jt.type == "prismatic" else np.cross(z, p - Tc[:3, 3])
+    return pts, J

@@ -22,7 +22,7 @@ from eegrasp.errors import InputError
 from eegrasp.planner.closure import METRIC
 from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
-from eegrasp.planner.motors import motor_targets
+from eegrasp.planner.motors import contact_jacobians, motor_targets
 from eegrasp.planner.regions import (
     Region,
     contact_regions,
@@ -251,8 +251,8 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
 
     # grasp phase: forces (eq. 19) with J·T at the pre-grasp configuration
     T = np.asarray(hand.transmission(q_pre[None, :]), dtype=float)[0]
-    J = np.array([np.asarray(hand.joint_point_jacobian(qj, f.contact_link, f.contact_offset), float)[0] @ T
-                  for f in cf])
+    _, Jq = contact_jacobians(hand, poses, cf)
+    J = Jq @ T  # ∂p/∂q_a through the couplings: τ_a = Tᵀ Jᵀ f (eqs. 3, 4)
     k = np.asarray(hand.data.stiffness, dtype=float)
     lower, upper = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
     tl = hand.data.torque_limit
