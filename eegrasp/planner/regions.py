@@ -309,6 +309,35 @@ def _shape_points(shape: Any) -> np.ndarray:
     return v[::step]
 
 
+_LINK_POINTS: dict[int, tuple[Any, tuple[str, ...], np.ndarray, np.ndarray]] = {}
+
+
+def _link_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """Every link's collision sample points in its own frame, stacked once per hand (cached)."""
+    hit = _LINK_POINTS.get(id(hand))
+    if hit is not None and hit[0] is hand:
+        return hit[1], hit[2], hit[3]
+    names: list[str] = []
+    owner: list[np.ndarray] = []
+    local: list[np.ndarray] = []
+    for link, shapes in (hand.collision or {}).items():
+        if not shapes:
+            continue
+        for s in shapes:
+            o = np.asarray(s.origin, float)
+            pts = _shape_points(s) @ o[:3, :3].T + o[:3, 3]
+            local.append(pts)
+            owner.append(np.full(len(pts), len(names)))
+        names.append(link)
+    if not local:
+        entry: tuple[Any, tuple[str, ...], np.ndarray, np.ndarray] = (hand, (), np.zeros((0, 3)), np.zeros(0, int))
+    else:
+        entry = (hand, tuple(names), np.vstack(local), np.concatenate(owner))
+    _LINK_POINTS.clear()  # one hand at a time is the common case; keep the cache small
+    _LINK_POINTS[id(hand)] = entry
+    return entry[1], entry[2], entry[3]
+
+
 def penetrating_links(
     hand: Any, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str],
     poses: np.ndarray | None = None,
@@ -319,19 +348,15 @@ def penetrating_links(
     """
     if poses is None:
         poses = np.asarray(hand.fk(np.asarray(qa, float)[None, :]), float)[0]
-    out: list[tuple[str, float]] = []
-    for link, shapes in (hand.collision or {}).items():
-        if link in exclude or not shapes:
-            continue
-        T = poses[hand.link_index[link]]
-        local = []
-        for s in shapes:
-            o = np.asarray(s.origin, float)
-            local.append(_shape_points(s) @ o[:3, :3].T + o[:3, 3])
-        p = np.vstack(local) @ T[:3, :3].T + T[:3, 3]
-        depth = -float(np.min(distance(p)))
-        if depth > gap:
-            out.append((link, depth))
+    names, local, owner = _link_points(hand)
+    if not names:
+        return []
+    T = poses[[hand.link_index[n] for n in names]][owner]  # (P, 4, 4) pose of each point's link
+    world = np.einsum("pij,pj->pi", T[:, :3, :3], local) + T[:, :3, 3]
+    d = np.asarray(distance(world), float)
+    depth = np.full(len(names), -np.inf)
+    np.maximum.at(depth, owner, -d)
+    out = [(n, float(depth[k])) for k, n in enumerate(names) if n not in exclude and depth[k] > gap]
     return sorted(out, key=lambda t: hand.link_index[t[0]])
 
 
