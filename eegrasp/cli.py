@@ -158,6 +158,8 @@ def plan(
                             contact_method=contact_method, contact_model=contact_model,
                             torsion_friction=torsion_friction, require_force_closure=require_force_closure)
     check_settings(settings)
+    if output is not None and not output.parent.is_dir():
+        raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
     new_pose = parse_pose(pose) if pose is not None else None
     packages = parse_packages(package)
