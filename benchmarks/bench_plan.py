@@ -64,10 +64,29 @@ def end_to_end(args: list[str], repeat: int = 3) -> float:
     return statistics.median(out)
 
 
+def tri_dex_exact_vs_milp() -> None:
+    """Exact vs MILP selection where regions have many points (tri_dex, 1024 Sobol samples per finger)."""
+    from eegrasp.objects.superquadric import Superquadric
+
+    hand = load_hand(REPO / "profiles" / "tri_dex.yaml")
+    print("tri_dex, objects at (0, 0, 0.075) m, 1024 samples per finger, selection only:")
+    print(f"{'object':<12}{'region sizes':<16}{'exact ε':>10}{'ms':>9}{'milp ε':>10}{'ms':>10}")
+    for name, a, e in [("sphere", [0.025] * 3, [1.0, 1.0]), ("box", [0.02, 0.02, 0.025], [0.2, 0.2]),
+                       ("ellipsoid", [0.02, 0.025, 0.03], [1.0, 1.0])]:
+        sq = Superquadric(np.array(a), np.array(e), np.array([0.0, 0.0, 0.075]), np.eye(3), name)
+        w = np.array([0.0, 0.0, -0.981, 0.0, 0.0, 0.0])
+        r = {m: Planner(PlanSettings(contact_method=m, samples=1024)).plan(hand, sq, w, [])
+             for m in ("exact", "milp")}
+        sizes = str([len(x.points) for x in r["exact"].regions])
+        print(f"{name:<12}{sizes:<16}{r['exact'].margin:10.5f}{r['exact'].timing_ms['selection']:9.1f}"
+              f"{r['milp'].margin:10.5f}{r['milp'].timing_ms['selection']:10.1f}")
+
+
 def main() -> None:
     """Print the figures."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--tri-dex", action="store_true", help="also exact vs milp on tri_dex (multi-point regions)")
     ap.add_argument("--primitives", help="primitives file for the end-to-end runs (default: extracted on the fly)")
     a = ap.parse_args()
     hand = load_hand(REPO / "profiles" / "heri_ii.yaml")
@@ -81,8 +100,8 @@ def main() -> None:
               f"{split['selection']:10.2f}{split['forces']:8.2f}{split['motors']:8.2f}{split['decomposition']:8.2f}"
               f"   {res.margin:.5f} / {split['selection']:.2f}   {resm.margin:.5f} / "
               f"{resm.timing_ms['selection']:.2f}")
-    if a.repeat < 0:
-        return
+    if a.tri_dex:
+        tri_dex_exact_vs_milp()
     base = ["profiles/heri_ii.yaml", "objects/object01.yaml", "--no-timing"]
     if a.primitives:
         wall = end_to_end([*base, "--primitives", a.primitives])
