@@ -30,6 +30,14 @@ METRIC = (
 )
 
 
+def metric(model: str = "point", m: int | None = None) -> str:
+    """The `force_closure.metric` text for a plan: METRIC, with the edge count and soft-finger terms."""
+    text = METRIC if m is None else METRIC.replace("of m edges", f"of {m} edges")
+    if model == "soft":
+        text += "; soft finger: plus [n; ((p-c) x n +/- gamma n) / rho] per contact (torsion about the normal)"
+    return text
+
+
 @dataclass(frozen=True)
 class Closure:
     """Result of a force-closure test: whether it holds, the ε margin (0 when not) and the wrench rank."""
@@ -126,7 +134,7 @@ def wrench_rank(W: np.ndarray) -> int:
 
 def _hull_equations(W: np.ndarray) -> np.ndarray | None:
     """qhull facet equations [unit normal, offset] (offset < 0 when the origin is inside), or None."""
-    for opts in ("Qt", "Qt QbB", "Qt Q12 Qs"):
+    for opts in ("Q0", "Qt", "Qt QbB", "Qt Q12 Qs"):
         try:
             return ConvexHull(W, qhull_options=opts).equations
         except (QhullError, ValueError):
@@ -255,15 +263,20 @@ def min_norm_point(W: np.ndarray, tol: float = 1e-12, max_iter: int = 1000) -> t
     return x, weights
 
 
+def nearest_point(W: np.ndarray) -> tuple[float, np.ndarray]:
+    """(distance, point) of conv(W) nearest the origin; distances below 1e-9·scale count as 0."""
+    x, _ = min_norm_point(W)
+    d = float(np.linalg.norm(x))
+    scale = max(1.0, float(np.max(np.linalg.norm(np.atleast_2d(W), axis=1))))
+    return (d, x) if d > 1e-9 * scale else (0.0, np.zeros_like(x))
+
+
 def hull_distance(W: np.ndarray) -> float:
     """Smallest Euclidean distance from the origin to conv(W) (0 when the origin is inside).
 
     The QP over the simplex min ‖Wᵀλ‖, λ ≥ 0, Σλ = 1, solved exactly by Wolfe's algorithm.
     """
-    x, _ = min_norm_point(W)
-    d = float(np.linalg.norm(x))
-    scale = max(1.0, float(np.max(np.linalg.norm(np.atleast_2d(W), axis=1))))
-    return d if d > 1e-9 * scale else 0.0
+    return nearest_point(W)[0]
 
 
 def span_margin(W: np.ndarray) -> float:

@@ -8,8 +8,9 @@ point sampling). Then, on the same thinned inputs:
   support), and h of a combination is the max over its contacts of per-point supports. Combinations
   are evaluated with qhull in decreasing bound order until the bound drops below the best ε found,
   which returns the maximum-ε combination exactly. Beyond the limit, a best-first heap over
-  combinations ranked by a per-point score (how well the inward normal points at the centre) stops
-  at the first force-closure combination, then single-finger exchanges improve ε until none does.
+  combinations ranked by a per-point score (how well the inward normal points at the centre) finds
+  the first force-closure combinations, then exchanges improve ε: each pair of fingers in turn is
+  re-chosen by the same exact bounded search with the others fixed, until no pair improves.
 - `method="milp"`: the paper's own big-M mixed-integer formulation, solved by HiGHS through cvxpy.
 
 When no combination is in force closure, the nearest one is kept (smallest distance from the origin
@@ -23,6 +24,7 @@ import contextlib
 import heapq
 import os
 import sys
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -32,14 +34,15 @@ from eegrasp.planner.closure import (
     MARGIN_TOL,
     Closure,
     ferrari_canny_facets,
-    hull_distance,
+    nearest_point,
     primitive_wrenches,
     span_margin,
 )
 
 MAX_POINTS = 16
-EXHAUSTIVE_LIMIT = 4096  # 16³: three multi-point regions are still searched exactly
+EXHAUSTIVE_LIMIT = 65536  # 16⁴: four multi-point regions are still searched exactly (pruned)
 HEAP_BUDGET = 400  # combinations popped from the heap before giving up on finding closure
+HEAP_STARTS = 2  # force-closure seeds the heap search climbs from
 N_DIRECTIONS = 64  # directions used for the support bound (12 axes + 52 fixed pseudo-random)
 
 
@@ -51,7 +54,7 @@ class Selection:
     holds: bool
     margin: float  # Ferrari–Canny ε of the chosen combination (0 when not in force closure)
     distance: float  # distance from the origin to its wrench hull (0 when the origin is inside)
-    method: str  # "single" | "exhaustive" | "heap" | "milp"
+    method: str  # "single" | "exhaustive" | "heap" | "milp" | "milp (time limit: best incumbent)"
     evaluated: int  # combinations whose ε or distance was actually computed
 
 
@@ -134,6 +137,7 @@ class _Problem:
         self._cache: dict[tuple[int, ...], tuple[Closure, float | None, float | None]] = {}
         self.evaluated = 0
         self.last_facets = np.zeros((0, 6))
+        self.last_point = np.zeros(6)
 
     def wrenches(self, combo: tuple[int, ...]) -> np.ndarray:
         """All primitive wrenches of one combination (thinned indices)."""
@@ -168,7 +172,8 @@ class _Problem:
         _, d, s = self._cache[combo]
         if d is None:
             W = self.wrenches(combo)
-            d = hull_distance(W)
+            d, x = nearest_point(W)
+            self.last_point = x
             s = span_margin(W) if d == 0.0 else 0.0
             self._cache[combo] = (cl, d, s)
         return d, -float(s)
@@ -188,45 +193,68 @@ def _all_bounds(prob: _Problem) -> tuple[np.ndarray, np.ndarray]:
     return combos, prob.combo_support(combos, _DIRS).min(axis=1)
 
 
-def _exhaustive(prob: _Problem) -> Selection:
-    """Exact maximum-ε combination by bound-ordered search with cutting directions; nearest if none closes.
+def _best_closed(
+    prob: _Problem, combos: np.ndarray, floor: float = 0.0, bounds: np.ndarray | None = None
+) -> tuple[tuple[int, ...] | None, float]:
+    """The maximum-ε combination among `combos` (n, nf) if its ε beats `floor`, by bound-ordered search.
 
-    Always evaluates the unevaluated combination with the largest bound; each evaluated hull's
-    thinnest facet normals are added as support directions, tightening every other bound. The
-    search stops when no bound exceeds the best ε found, so the result is the exact maximum.
+    Always evaluates the live combination with the largest bound; each evaluated hull's thinnest
+    facet normals become new support directions that tighten every remaining bound; the search
+    stops when no bound exceeds the best ε, which is then the exact maximum over `combos`.
     """
-    combos, bounds = _all_bounds(prob)
-    init = bounds.copy()
-    done = np.zeros(len(combos), dtype=bool)
-    best, best_eps = None, 0.0
-    while True:
-        live = np.where(done, -np.inf, bounds)
+    if bounds is None:
+        bounds = prob.combo_support(combos, _DIRS).min(axis=1)
+    alive = np.flatnonzero(bounds > max(floor, MARGIN_TOL))
+    live = bounds[alive]
+    best, best_eps = None, floor
+    while len(alive):
         j = int(np.argmax(live))
-        if live[j] <= max(best_eps, MARGIN_TOL):
-            break
-        done[j] = True
-        combo = tuple(int(v) for v in combos[j])
+        combo = tuple(int(v) for v in combos[alive[j]])
         cl = prob.closure(combo)
         if cl.holds and cl.margin > best_eps:
             best, best_eps = combo, cl.margin
+        keep = np.ones(len(alive), dtype=bool)
+        keep[j] = False
         if len(prob.last_facets):
-            bounds = np.minimum(bounds, prob.combo_support(combos, prob.last_facets).min(axis=1))
+            live = np.minimum(live, prob.combo_support(combos[alive], prob.last_facets).min(axis=1))
+        keep &= live > max(best_eps, MARGIN_TOL)
+        alive, live = alive[keep], live[keep]
+    return best, best_eps
+
+
+def _exhaustive(prob: _Problem) -> Selection:
+    """Exact maximum-ε combination over all combinations; the nearest one if none closes."""
+    combos, bounds = _all_bounds(prob)
+    best, _ = _best_closed(prob, combos, bounds=bounds)
     if best is not None:
         return prob.result(best, "exhaustive")
-    return prob.result(_nearest(prob, [tuple(int(v) for v in c) for c in combos], init), "exhaustive")
+    return prob.result(_nearest(prob, combos, bounds), "exhaustive")
 
 
-def _nearest(prob: _Problem, combos: list[tuple[int, ...]], bounds: np.ndarray) -> tuple[int, ...]:
-    """The combination nearest to force closure, in increasing order of its distance lower bound."""
+def _nearest(prob: _Problem, combos: np.ndarray, bounds: np.ndarray) -> tuple[int, ...]:
+    """The combination nearest to force closure, searched in increasing order of a distance lower bound.
+
+    For any unit u, dist(0, conv W) ≥ −h(u): the initial bounds come from the fixed directions, and
+    each evaluated combination's nearest point x adds the cut u = −x/|x|. Ties at distance 0
+    (rank-deficient sets) are broken by the margin inside their span.
+    """
+    alive = np.arange(len(combos))
     lower = np.maximum(0.0, -bounds)
-    order = np.argsort(lower, kind="stable")
     best, best_key = None, (np.inf, 0.0)
-    for j in order:
-        if best is not None and lower[j] > best_key[0]:
-            break
-        key = prob.nearness(combos[j])
+    while len(alive):
+        j = int(np.argmin(lower))
+        combo = tuple(int(v) for v in combos[alive[j]])
+        key = prob.nearness(combo)
         if key < best_key:
-            best, best_key = combos[j], key
+            best, best_key = combo, key
+        keep = np.ones(len(alive), dtype=bool)
+        keep[j] = False
+        nx = float(np.linalg.norm(prob.last_point))
+        if nx > 0:
+            u = -prob.last_point[None, :] / nx
+            lower = np.maximum(lower, -prob.combo_support(combos[alive], u)[:, 0])
+        keep &= lower <= best_key[0]
+        alive, lower = alive[keep], lower[keep]
     assert best is not None
     return best
 
@@ -250,73 +278,97 @@ def _heap_order(scores: list[np.ndarray]) -> Iterator[tuple[int, ...]]:
                     heapq.heappush(heap, (-total, nxt))
 
 
-def _heap(prob: _Problem, budget: int) -> Selection:
-    """Best-first search to the first force-closure combination, then single-finger exchanges."""
-    current: tuple[int, ...] | None = None
+def _climb(prob: _Problem, current: tuple[int, ...]) -> tuple[tuple[int, ...], float]:
+    """Improve ε by exchanging the points of two fingers at a time (each pair searched exactly)."""
+    best_eps = prob.closure(current).margin
+    nf = len(prob.sizes)
+    pairs = [(f, g) for f in range(nf) for g in range(f + 1, nf)] or [(0, 0)]
+    improved = True
+    while improved:
+        improved = False
+        for f, g in pairs:
+            gi, gj = np.meshgrid(np.arange(prob.sizes[f]), np.arange(prob.sizes[g]), indexing="ij")
+            sub = np.tile(np.array(current), (gi.size, 1))
+            sub[:, f] = gi.ravel()
+            sub[:, g] = gj.ravel()
+            cand, eps = _best_closed(prob, sub, best_eps)
+            if cand is not None and eps > best_eps:
+                current, best_eps, improved = cand, eps, True
+    return current, best_eps
+
+
+def _heap(prob: _Problem, budget: int, starts: int = HEAP_STARTS) -> Selection:
+    """Best-first search in per-point score order for force-closure combinations, then exchanges.
+
+    The first `starts` force-closure combinations met within the budget each seed a pairwise
+    exchange climb; the best climb wins. Without any, the nearest combination seen seeds an
+    exchange descent on the distance (which may still run into closure).
+    """
+    seeds: list[tuple[int, ...]] = []
     near, near_key = None, (np.inf, 0.0)
     for popped, combo in enumerate(_heap_order(prob.scores)):
-        if popped >= budget:
+        if popped >= budget or len(seeds) >= starts:
             break
         if prob.bound(combo) > MARGIN_TOL and prob.closure(combo).holds:
-            current = combo
-            break
-        key = prob.nearness(combo)
-        if key < near_key:
-            near, near_key = combo, key
-    if current is None:  # no closure found: descend on nearness by exchanges from the nearest
+            seeds.append(combo)
+            continue
+        if not seeds:
+            key = prob.nearness(combo)
+            if key < near_key:
+                near, near_key = combo, key
+    if not seeds:  # no closure found: descend on nearness by exchanges from the nearest
         assert near is not None
         improved = True
-        while improved:
+        while improved and not seeds:
             improved = False
             for f in range(len(prob.sizes)):
                 for i in range(prob.sizes[f]):
                     cand = (*near[:f], i, *near[f + 1 :])
-                    if max(0.0, -prob.bound(cand)) >= near_key[0] and near_key[0] > 0:
+                    if near_key[0] > 0 and max(0.0, -prob.bound(cand)) >= near_key[0]:
                         continue
                     if prob.bound(cand) > MARGIN_TOL and prob.closure(cand).holds:
-                        current = cand
+                        seeds.append(cand)
                         break
                     key = prob.nearness(cand)
                     if key < near_key:
                         near, near_key, improved = cand, key, True
-                if current is not None:
+                if seeds:
                     break
-            if current is not None:
-                break
-        if current is None:
+        if not seeds:
             return prob.result(near, "heap")
-    best_eps = prob.closure(current).margin
-    improved = True
-    while improved:
-        improved = False
-        for f in range(len(prob.sizes)):
-            for i in range(prob.sizes[f]):
-                cand = (*current[:f], i, *current[f + 1 :])
-                if cand == current or prob.bound(cand) <= best_eps:
-                    continue
-                cl = prob.closure(cand)
-                if cl.holds and cl.margin > best_eps:
-                    current, best_eps, improved = cand, cl.margin, True
-    return prob.result(current, "heap")
+    best, best_eps = None, -1.0
+    for seed in seeds:
+        combo, eps = _climb(prob, seed)
+        if eps > best_eps:
+            best, best_eps = combo, eps
+    assert best is not None
+    return prob.result(best, "heap")
 
 
 @contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send anything a C solver prints on file descriptor 1 to stderr (stdout is data only)."""
-    sys.stdout.flush()
+def _quiet_stdout() -> Iterator[None]:
+    """Discard what a C solver prints on file descriptor 1 (its banner): stdout carries data only.
+
+    Works at the descriptor level, so output from C code is caught too; the solver's verdict comes
+    back through its status, not its log.
+    """
     try:
-        fd = sys.stdout.fileno()
+        sys.stdout.flush()
     except (AttributeError, OSError, ValueError):
+        pass
+    try:
+        saved = os.dup(1)
+    except OSError:
         yield
         return
-    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(sys.stderr.fileno(), fd)
+        os.dup2(devnull, 1)
         yield
     finally:
-        sys.stdout.flush()
-        os.dup2(saved, fd)
+        os.dup2(saved, 1)
         os.close(saved)
+        os.close(devnull)
 
 
 def _milp(prob: _Problem, time_limit: float) -> Selection:
@@ -349,10 +401,20 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
         """One point per region."""
         return [cp.sum(z[starts[f] : starts[f + 1]]) == 1 for f in range(nf)]
 
+    limited = False
+
     def solve(problem: cp.Problem) -> None:
-        """Solve with HiGHS, keeping its output off stdout."""
-        with _stdout_to_stderr():
+        """Solve with HiGHS, its banner discarded; note a stop at the time limit."""
+        nonlocal limited
+        with _quiet_stdout(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate" on a time-out
             problem.solve(solver=cp.HIGHS, verbose=False, time_limit=time_limit)
+        if problem.status != "optimal":
+            limited = True
+
+    def label() -> str:
+        """The method name, saying when HiGHS returned its best incumbent at the time limit."""
+        return "milp (time limit: best incumbent)" if limited else "milp"
 
     def decode(zv: np.ndarray) -> tuple[int, ...]:
         """The thinned indices the binaries chose."""
@@ -373,7 +435,7 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     if stage_b.status in ("optimal", "optimal_inaccurate") and t.value is not None and t.value > MARGIN_TOL:
         combo = decode(z.value)
         if prob.closure(combo).holds:
-            return prob.result(combo, "milp")
+            return prob.result(combo, label())
     # stage A: eq. 14 proper, min ‖Σ λ w‖₁ over the simplex, big-M on λ ≤ z
     z = cp.Variable(nz, boolean=True)
     lam = cp.Variable(R, nonneg=True)
@@ -385,7 +447,7 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     solve(stage_a)
     if z.value is None:
         raise RuntimeError(f"the contact-selection MILP did not solve (status {stage_a.status})")
-    return prob.result(decode(z.value), "milp")
+    return prob.result(decode(z.value), label())
 
 
 def select_contacts(
