@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from eegrasp.errors import InputError
-from eegrasp.planner.closure import METRIC
+from eegrasp.planner.closure import metric
 from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
 from eegrasp.planner.motors import contact_jacobians, motor_targets
@@ -208,7 +208,8 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
         t["decomposition"] = time.perf_counter()
         if decs["final"].residual > 1e-9:
             warnings.append(f"the primitives do not reproduce the final motors (residual {decs['final'].residual:.3g})")
-        return PlanResult(status, reason, tuple(warnings), contacts, holds, margin, METRIC, method, residual,
+        text = metric(s.contact_model, s.cone_edges)
+        return PlanResult(status, reason, tuple(warnings), contacts, holds, margin, text, method, residual,
                           motors, prims, decs, regions, order, penetrating, wrench, _timing(t))
 
     idle = {"pregrasp": q_open.copy(), "grasp": np.zeros(na), "final": q_open.copy(), "torque": np.zeros(na)}
