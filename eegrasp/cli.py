@@ -115,7 +115,9 @@ def parse_wrench(text: str) -> list[float]:
 
 @app.command()
 def plan(
-    profile: Annotated[Path, typer.Argument(help="Hand: YAML profile (with stiffness, friction, opposing finger).")],
+    profile: Annotated[
+        Path, typer.Argument(metavar="PROFILE", help="Hand: YAML profile (with stiffness, friction, opposing finger).")
+    ],
     obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (superquadric + pose in the palm frame).")],
     samples: Annotated[int, typer.Option(help="Samples per fingertip workspace.")] = 120,
     gap: Annotated[float, typer.Option(help="Surface band (virtual inner superquadric), in mm.")] = 3.0,
