@@ -90,6 +90,7 @@ def main() -> None:
     ap.add_argument("--primitives", help="primitives file for the end-to-end runs (default: extracted on the fly)")
     a = ap.parse_args()
     hand = load_hand(REPO / "profiles" / "heri_ii.yaml")
+    in_process(hand, PlanSettings(), OBJECTS[0], 3)  # process-wide warm-up (first calls into scipy/qhull)
     print(f"HERI II, {a.repeat} runs after warm-up, per object (ms):")
     print(f"{'object':<12}{'status':<10}{'p50':>7}  {'workspaces':>10}{'regions':>9}{'selection':>10}"
           f"{'forces':>8}{'motors':>8}{'decomp':>8}   exact ε / ms   milp ε / ms")
