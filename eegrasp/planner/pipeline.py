@@ -233,9 +233,11 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
     nin = np.array([n[i] for n, i in zip(normals_in, sel.indices, strict=True)])
     q_at = np.array([r.qa[i] for r, i in zip(chosen, sel.indices, strict=True)])
     q_pre = q_open.copy()
+    span = np.asarray(hand.actuator_upper, float) - np.asarray(hand.actuator_lower, float)
     for f, q in zip(cf, q_at, strict=True):
         ids = list(f.actuator_ids)
-        if np.any(np.abs(q_pre[ids] - q_open[ids]) > 1e-12) and np.any(np.abs(q_pre[ids] - q[ids]) > 1e-9):
+        moved = np.any(np.abs(q_pre[ids] - q_open[ids]) > 1e-12)
+        if moved and np.any(np.abs(q_pre[ids] - q[ids]) > 1e-6 * span[ids]):
             warnings.append(f"{f.name} shares an actuator with another contact finger: its first value is kept")
             continue
         q_pre[ids] = q[ids]
