@@ -440,6 +440,6 @@ def unpack_setpoint(p: bytes) -> tuple[int, tuple[int, ...], tuple[int, ...]]:
 
 
 def wire_size(payload_len: int) -> int:
-    """Wire bytes of a frame with this payload (COBS overhead and delimiter included)."""
+    """Largest wire size of a frame with this payload (COBS: +1 byte per started 254-byte block; 0x00)."""
     body = 8 + payload_len
-    return body + 1 + (body // 254) + 1 - (1 if body % 254 == 0 and body else 0)
+    return body + 1 + body // 254 + 1

@@ -71,7 +71,9 @@ class Link:
         try:
             self.ser.reset_input_buffer()
         except (serial.SerialException, OSError) as exc:
-            raise VanishedError(f"{self.port}: the device vanished ({exc})") from None
+            raise VanishedError(
+                f"{self.port}: the device vanished ({exc}); its own watchdog holds the safe state"
+            ) from None
         self._reader = threading.Thread(target=self._read_loop, name="hsp1-reader", daemon=True)
         self._reader.start()
 
@@ -91,7 +93,9 @@ class Link:
         except serial.SerialTimeoutException:
             raise LinkError(f"{self.port}: write timed out (the device stopped reading)") from None
         except (serial.SerialException, OSError) as exc:
-            err = VanishedError(f"{self.port}: the device vanished ({exc})")
+            err = VanishedError(
+                f"{self.port}: the device vanished ({exc}); its own watchdog holds the safe state"
+            )
             self.lost = err
             raise err from None
 
@@ -114,7 +118,9 @@ class Link:
                 data = ser.read(max(1, ser.in_waiting))
             except (serial.SerialException, OSError, TypeError) as exc:
                 if not self._stop.is_set():
-                    self.lost = VanishedError(f"{self.port}: the device vanished ({exc})")
+                    self.lost = VanishedError(
+                        f"{self.port}: the device vanished ({exc}); its own watchdog holds the safe state"
+                    )
                     self.log.write("warn", text=f"reader: {exc}")
                 return
             if not data:

@@ -41,11 +41,10 @@ class RunLog:
 
     def write(self, ev: str, **fields: Any) -> None:
         """Append one record and flush it."""
-        rec = {"ts": round(time.monotonic() - self._t0, 6), "ev": ev, **fields}
-        line = json.dumps(rec, default=str) + "\n"
-        with self._lock:
+        body = json.dumps({"ev": ev, **fields}, default=str)
+        with self._lock:  # ts taken under the lock, so the file is in time order
             if self._fh is not None:
-                self._fh.write(line)
+                self._fh.write(f'{{"ts": {time.monotonic() - self._t0:.6f}, {body[1:]}\n')
 
     def close(self) -> None:
         """Flush and close."""

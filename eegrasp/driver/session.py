@@ -162,6 +162,7 @@ class Session:
         self._nonce = 0
         self.max_vel = DEFAULT_MAX_VEL
         self.start_state: hsp.State | None = None
+        self.stream_t0 = math.inf
 
     # ---------------------------------------------------------------------------- top level
     def run(self) -> int:
@@ -451,24 +452,26 @@ class Session:
         self.win.append((t, 1, lost, rx_bad))
         while self.win and self.win[0][0] < t - 1.0:
             self.win.popleft()
+        if self.link.decoder.consecutive_bad > 20:
+            self._fail(
+                LinkError(
+                    f"the link is unreliable: {self.link.decoder.consecutive_bad} consecutive bad frames"
+                )
+            )
+        if t - self.stream_t0 < 1.0:
+            return  # the loss ratios are judged over whole 1 s windows
         got = sum(w[1] for w in self.win)
         gone = sum(w[2] for w in self.win)
-        if got + gone >= 20 and gone > 0.10 * (got + gone):
+        if gone > 0.10 * (got + gone):
             self._fail(LinkError(f"the link is unreliable: {gone} of {got + gone} device frames lost in 1 s"))
             return
         t_first = self.win[0][0]
         times = self.link.sent_times
         sent = len(times) - bisect.bisect_left(times, t_first)
         bad = (rx_bad - self.win[0][3]) & 0xFFFF
-        if sent >= 20 and bad > 0.10 * sent:
+        if bad > 0.10 * sent:
             self._fail(
                 LinkError(f"the link is unreliable: the device dropped {bad} of {sent} host frames in 1 s")
-            )
-        if self.link.decoder.consecutive_bad > 20:
-            self._fail(
-                LinkError(
-                    f"the link is unreliable: {self.link.decoder.consecutive_bad} consecutive bad frames"
-                )
             )
 
     def _check_event(self, code: int, detail: int, boot: int) -> None:
@@ -779,7 +782,7 @@ class Session:
         self.phase = "streaming"
         self.watchdog_armed = True
         self.state_time = time.monotonic()
-        t0 = time.monotonic()
+        t0 = self.stream_t0 = time.monotonic()
         hold_sent_at: float | None = None
         k = 0
         try:
