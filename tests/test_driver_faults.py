@@ -3,6 +3,7 @@ the plan file unchanged, and the hand told STOP wherever the link still allows i
 
 from __future__ import annotations
 
+import itertools
 import signal
 import subprocess
 import sys
@@ -269,3 +270,54 @@ def test_watchdog_holds_when_host_dies(tmp_path) -> None:
     events = [x for x in elog if x["ev"] == "event"]
     assert any(e["code"] == "WATCHDOG" and e["detail"] >= 250 for e in events)
     assert elog[-1]["mode"] == "HOLD" and "WATCHDOG" in elog[-1]["faults"]
+
+
+def test_approach_starts_at_the_active_reference(tmp_path, plan) -> None:
+    """A hand left at 0.6 rad: the first SETPOINT is its active reference, then a smooth ramp down."""
+    with inproc_emulator(tmp_path, initial=["0:0.6"]) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, plan=plan)
+    assert r.returncode == 0, r.stderr
+    recs = tx(read_jsonl(tmp_path / "run.jsonl"), "SETPOINT")
+    sps = [s["ref_urad"][0] for s in recs]
+    assert sps[0] == 600000 and min(sps) == 50000 and sps[-1] == 120000
+    down = sps[: sps.index(50000) + 1]
+    assert all(b <= a for a, b in itertools.pairwise(down))
+    # never faster than --approach-vel 1 rad/s, measured against plan time (samples may be skipped under load)
+    for a, b in itertools.pairwise(recs):
+        dt = (b["plan_t_ms"] - a["plan_t_ms"]) / 1000
+        assert abs(b["ref_urad"][0] - a["ref_urad"][0]) <= 1.0e6 * dt + 1
+
+
+def test_delayed_replies_complete(tmp_path, plan) -> None:
+    """Every device frame 20 ms late: still within the ack-lag and STATE-gap limits, exit 0."""
+    with inproc_emulator(tmp_path, delay_ms=20.0) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, plan=plan)
+    assert r.returncode == 0, r.stderr
+
+
+def test_slow_line_exit_5(tmp_path, plan) -> None:
+    """Device output paced to 20 kbit/s (STATE at 50 Hz needs 37 kbit/s): replies fall behind, exit 5."""
+    with inproc_emulator(tmp_path, throughput=20000) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, plan=plan)
+    assert r.returncode == 5, r.stderr
+    assert tx(assert_complete_log(tmp_path / "run.jsonl", 5), "STOP")
+
+
+def test_eleven_sensors(tmp_path, plan) -> None:
+    """A device with 11 pressure sensors (96-byte STATE) works the same."""
+    with inproc_emulator(tmp_path, sensors=11) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, plan=plan)
+    assert r.returncode == 0, r.stderr
+    ident = next(x for x in read_jsonl(tmp_path / "run.jsonl") if x["ev"] == "ident")
+    assert ident["n_sensors"] == 11
+
+
+def test_on_link_loss_open_releases(tmp_path, plan) -> None:
+    """`--on-link-loss open`: when the link dies the device's watchdog opens the hand."""
+    with inproc_emulator(tmp_path, stall_after=0.15) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, "--on-link-loss", "open", plan=plan)
+        time.sleep(0.8)
+        elog = emu.stop()
+    assert r.returncode == 5, r.stderr
+    modes = [x["new"] for x in elog if x["ev"] == "mode"]
+    assert "RELEASING" in modes and elog[-1]["mode"] == "IDLE"

@@ -899,10 +899,8 @@ class Session:
         deadline = time.monotonic() + max(0.0, dist) / speed + 2.0
         while time.monotonic() < deadline:
             self._raise_pending()
-            if self.released:
-                return
-            st = self._get_state()
-            if st.mode == Mode.IDLE:
+            st = self._get_state()  # also the final state for the log's end record
+            if self.released or st.mode == Mode.IDLE:
                 self.released = True
                 return
             time.sleep(0.05)
