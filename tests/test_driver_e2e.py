@@ -39,8 +39,7 @@ def test_full_plan_holds_at_planned_references_then_release_only(tmp_path) -> No
         assert {"start", "plan", "ident", "limits", "stream", "tx", "rx", "end"} <= kinds
         start = recs[0]
         assert start["rate_hz"] == 100 and start["watchdog_ms"] == 250 and start["end_action"] == "hold"
-        plan_rec = next(x for x in recs if x["ev"] == "plan")
-        assert plan_rec["sha256"] == h0
+        assert start["plan_sha256"] == h0 and start["plan"] == str(PLAN)
         sps = tx(recs, "SETPOINT")
         assert sps[-1]["ref_urad"] == [350000, 350000, 350000, 480000]
         limits = [900000] * 3 + [1300000]

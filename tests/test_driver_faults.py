@@ -137,7 +137,7 @@ def test_vanish_exit_5(tmp_path, plan) -> None:
     assert elog[-1]["ev"] == "exit" and elog[-1]["vanished"]
 
 
-@pytest.mark.parametrize("code", ["OVERCURRENT", "ESTOP"])
+@pytest.mark.parametrize("code", ["OVERCURRENT"])
 def test_injected_fault_exit_6_then_latched_then_cleared(tmp_path, plan, code) -> None:
     """An injected hardware fault: exit 6 with BYE; the next run finds it latched (exit 6, nothing moves);
     `--clear-faults` clears it (the cause is gone) and the run completes."""
@@ -158,7 +158,7 @@ def test_injected_fault_exit_6_then_latched_then_cleared(tmp_path, plan, code) -
 
 def test_persistent_fault_cannot_be_cleared(tmp_path, plan) -> None:
     """`--fault-persist`: CLEAR_FAULT gets NAK FAULT_ACTIVE, so `--clear-faults` still exits 6."""
-    with inproc_emulator(tmp_path, fault_at=(0.1, "OVERTEMP"), fault_persist=True) as emu:
+    with inproc_emulator(tmp_path, fault_at=(0.1, "ESTOP"), fault_persist=True) as emu:
         assert send(emu.port, tmp_path / "run.jsonl", *FAST, plan=plan).returncode == 6
         r = send(emu.port, tmp_path / "run2.jsonl", *FAST, "--clear-faults", plan=plan)
     assert r.returncode == 6 and "still active" in r.stderr
@@ -321,3 +321,35 @@ def test_on_link_loss_open_releases(tmp_path, plan) -> None:
     assert r.returncode == 5, r.stderr
     modes = [x["new"] for x in elog if x["ev"] == "mode"]
     assert "RELEASING" in modes and elog[-1]["mode"] == "IDLE"
+
+
+def test_wait_for_device(tmp_path, plan) -> None:
+    """`--wait-for-device`: the port appears 0.5 s after send starts; send retries the open and completes."""
+    link = tmp_path / "late-heri"
+    log = tmp_path / "run.jsonl"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "eegrasp",
+            "send",
+            str(plan),
+            "--port",
+            str(link),
+            "--log",
+            str(log),
+            "--wait-for-device",
+            "5",
+            *FAST,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env(),
+        cwd=REPO,
+    )
+    time.sleep(0.5)
+    with inproc_emulator(tmp_path, link=link):
+        _out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert_complete_log(log, 0)

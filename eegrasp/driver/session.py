@@ -8,6 +8,7 @@ codes of §8 through the `eegrasp.errors` classes.
 from __future__ import annotations
 
 import bisect
+import hashlib
 import math
 import queue
 import secrets
@@ -270,12 +271,20 @@ class Session:
         """§6 steps 1–8."""
         o = self.o
         assert self.log is not None
+        data: bytes | None = None
+        read_error: InputError | None = None
+        if not o.release_only and o.plan is not None:
+            try:
+                self.plan_name, data = read_plan_bytes(o.plan)
+            except InputError as exc:
+                read_error = exc
         self.log.write(
             "start",
             wall=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             version=__version__,
             argv=o.argv,
             plan=self.plan_name,
+            plan_sha256=None if data is None else hashlib.sha256(data).hexdigest(),
             port=o.port,
             baud=o.baud,
             rate_hz=o.rate,
@@ -284,14 +293,15 @@ class Session:
             end_action="release" if o.release_at_end or o.release_only else "hold",
             on_link_loss=o.on_link_loss,
         )
+        if read_error is not None:
+            raise read_error
         check_options(o)
         if not o.release_only:
-            if o.plan is None:
+            if data is None:
                 raise InputError.at(
                     "send", "PLAN", "no plan given", "give a plan file, - for stdin, or --release-only"
                 )
-            name, data = read_plan_bytes(o.plan)
-            self.plan_name = name
+            name = self.plan_name
             self.plan = validate_plan(name, data, max_vel=DEFAULT_MAX_VEL, current_cap=o.current_cap)
             self.log.write(
                 "plan",
