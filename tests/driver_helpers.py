@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from conftest import REPO, run_cli
+from tests.conftest import REPO, run_cli
 
 PLAN = REPO / "tests" / "data" / "plan_heri_ok.json"
 FAST = ("--rate", "200", "--approach-vel", "1.0", "--quiet")

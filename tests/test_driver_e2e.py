@@ -5,7 +5,9 @@ from __future__ import annotations
 import itertools
 
 import pytest
-from driver_helpers import (
+
+from eegrasp.driver.device import MA_PER_RAD
+from tests.driver_helpers import (
     FAST,
     PLAN,
     assert_complete_log,
@@ -17,8 +19,6 @@ from driver_helpers import (
     sha256,
     tx,
 )
-
-from eegrasp.driver.device import MA_PER_RAD
 
 pytestmark = pytest.mark.timeout(60)
 

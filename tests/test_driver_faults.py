@@ -10,8 +10,9 @@ import sys
 import time
 
 import pytest
-from conftest import REPO
-from driver_helpers import (
+
+from tests.conftest import REPO
+from tests.driver_helpers import (
     FAST,
     PLAN,
     assert_complete_log,
