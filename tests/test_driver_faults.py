@@ -4,6 +4,7 @@ the plan file unchanged, and the hand told STOP wherever the link still allows i
 from __future__ import annotations
 
 import itertools
+import re
 import signal
 import subprocess
 import sys
@@ -121,6 +122,8 @@ def test_reset_after_n_frames_exit_7_no_resume(tmp_path, plan) -> None:
         elog = emu.stop()
     assert r.returncode == 7, r.stderr
     assert "hand rebooted at plan t = " in r.stderr
+    t_reboot = float(re.search(r"rebooted at plan t = ([0-9.]+) s", r.stderr).group(1))
+    assert 0.0 < t_reboot < 0.5  # 23 SETPOINTs at 200 Hz were applied before the reboot
     recs = assert_complete_log(tmp_path / "run.jsonl", 7)
     rest = after(recs, "rebooted")
     assert not [x for x in rest if x["ev"] == "tx" and x["msg"] in ("SETPOINT", "STOP", "ENABLE")]
@@ -354,3 +357,31 @@ def test_wait_for_device(tmp_path, plan) -> None:
         _out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
     assert_complete_log(log, 0)
+
+
+def test_internal_error_exit_1_stops_and_logs_traceback(tmp_path, plan, monkeypatch) -> None:
+    """A bug after ENABLE: exit 1, best-effort STOP, the traceback in the log's error record."""
+    from eegrasp.driver import session as session_mod
+    from eegrasp.errors import EegraspError
+
+    def broken(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(session_mod, "build_stream", broken)
+    log = tmp_path / "run.jsonl"
+    with inproc_emulator(tmp_path) as emu:
+        opts = session_mod.SendOptions(port=emu.port, plan=str(plan), log=log, quiet=True)
+        with pytest.raises(EegraspError) as e:
+            session_mod.Session(opts).run()
+        elog = emu.stop()
+    assert e.value.exit_code == 1 and "internal error" in e.value.message
+    recs = assert_complete_log(log, 1)
+    err = next(r for r in recs if r["ev"] == "error")
+    assert "RuntimeError: boom" in err["traceback"]
+    assert device_rx(elog, "STOP")
+
+
+def test_plan_checks_come_before_the_port(tmp_path) -> None:
+    """A plan longer than --max-duration is exit 2 even when the port does not exist (never opened)."""
+    r = send(str(tmp_path / "no-such-tty"), tmp_path / "run.jsonl", "--max-duration", "0.2", "--quiet")
+    assert r.returncode == 2 and "--max-duration" in r.stderr

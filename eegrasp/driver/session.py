@@ -164,6 +164,7 @@ class Session:
         self.max_vel = DEFAULT_MAX_VEL
         self.start_state: hsp.State | None = None
         self.stream_t0 = math.inf
+        self.acked_plan_t = 0
 
     # ---------------------------------------------------------------------------- top level
     def run(self) -> int:
@@ -209,6 +210,8 @@ class Session:
         """Leave the hand safe where the link allows (§8): STOP, BYE, or nothing after a reset."""
         if not self.enabled or self.stopped or isinstance(exc, (DeviceResetError, InputError)):
             return
+        if self.phase == "releasing" and not isinstance(exc, Interrupted):
+            return  # the device finishes the release on its own; a STOP would keep it closed
         if isinstance(exc, Interrupted):
             self._stop_once()
         elif isinstance(exc, DeviceFaultError):
@@ -227,10 +230,8 @@ class Session:
         )
 
     def _plan_t_reached(self) -> int:
-        """Plan time (ms) of the newest SETPOINT the device acknowledged (else the newest sent)."""
-        if self.state is not None and self.state.ack_seq in self.sent_plan_t:
-            return self.sent_plan_t[self.state.ack_seq]
-        return 0
+        """Plan time (ms) of the newest SETPOINT the device acknowledged (0 before any)."""
+        return self.acked_plan_t
 
     def _end(self, code: int) -> None:
         """Write the `end` record and close port and log."""
@@ -416,6 +417,8 @@ class Session:
         self.state_time = t
         if self.ident is None:
             return
+        if st.boot_id == self.ident.boot_id and st.ack_seq in self.sent_plan_t:
+            self.acked_plan_t = self.sent_plan_t[st.ack_seq]
         if st.boot_id != self.ident.boot_id or (prev is not None and st.tick_ms < prev.tick_ms):
             self._fail(
                 DeviceResetError(
@@ -924,7 +927,7 @@ class Session:
                 f"the device is in FAULT ({', '.join(hsp.flag_names(st.faults))}); it cannot "
                 "release (its motors are relaxed or off)"
             )
-        self.enabled = True
+        self.enabled = True  # fault checks on the STATEs from here on
         self._release()
         self._bye()
         self._note("the hand is open (released)")
