@@ -838,6 +838,10 @@ class Session:
                     self.hold_acked = True
                     break
                 now = time.monotonic()
+                if self.link.decoder.consecutive_bad > 20:
+                    raise LinkError(
+                        f"the link is unreliable: {self.link.decoder.consecutive_bad} consecutive bad frames"
+                    )
                 if now - self.state_time > gap_limit:
                     raise LinkError(
                         f"no STATE for {(now - self.state_time) * 1000:.0f} ms (limit "
