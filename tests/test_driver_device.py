@@ -295,3 +295,18 @@ def test_initial_position_and_enable_without_jump() -> None:
     h.run(200)
     st = h.state()
     assert st.pos[2] == 400000 and st.ref[2] == 400000 and st.mode == Mode.ENABLED
+
+
+def test_seeded_determinism() -> None:
+    """Same --seed, same boot_id and the same injected byte faults; another seed differs."""
+    from eegrasp.driver.emulator import Emulator, EmulatorConfig
+
+    def run(seed: int):
+        emu = Emulator(EmulatorConfig(device=DeviceConfig(seed=seed), corrupt_rx=0.05, drop_rx=0.05))
+        data = bytes(range(256)) * 8
+        return emu.device.boot_id, emu._mangle(data, 0.05, 0.05)
+
+    assert run(7) == run(7)
+    assert run(7) != run(8)
+    boot, mangled = run(7)
+    assert 0.9 * 2048 < len(mangled) < 2048  # ≈5 % of the bytes dropped

@@ -77,6 +77,11 @@ def test_stdin_plan_current_matches_depth(tmp_path) -> None:
         recs = assert_complete_log(tmp_path / "run.jsonl", 0)
         assert recs[0]["plan"] == "<stdin>"
         final_state = [x for x in recs if x["ev"] == "rx" and x["msg"] == "STATE"][-1]
+        # a second send finds the hand holding: accepted with a warning, it moves on from there
+        r2 = send(emu.port, tmp_path / "run2.jsonl", *FAST)
+        assert r2.returncode == 0, r2.stderr
+        warns = [x["text"] for x in read_jsonl(tmp_path / "run2.jsonl") if x["ev"] == "warn"]
+        assert any("holds a previous grasp" in w for w in warns)
     assert final_state["mode"] == "HOLD"
     for i in range(4):
         expected = MA_PER_RAD * (FINAL[i] - CONTACT[i])  # 19.1 mA fingers, 30.5 mA thumb
