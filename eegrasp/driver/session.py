@@ -836,6 +836,7 @@ class Session:
                     and (st.ack_seq == self.first_hold_seq or hsp.newer(st.ack_seq, self.first_hold_seq))
                 ):
                     self.hold_acked = True
+                    progress.update(s.n)
                     break
                 now = time.monotonic()
                 if self.link.decoder.consecutive_bad > 20:
