@@ -4,6 +4,7 @@ the plan file unchanged, and the hand told STOP wherever the link still allows i
 from __future__ import annotations
 
 import itertools
+import json
 import re
 import signal
 import subprocess
@@ -385,3 +386,18 @@ def test_plan_checks_come_before_the_port(tmp_path) -> None:
     """A plan longer than --max-duration is exit 2 even when the port does not exist (never opened)."""
     r = send(str(tmp_path / "no-such-tty"), tmp_path / "run.jsonl", "--max-duration", "0.2", "--quiet")
     assert r.returncode == 2 and "--max-duration" in r.stderr
+
+
+def test_plan_trajectory_is_streamed(tmp_path) -> None:
+    """A plan with a timed `trajectory`: streamed through PCHIP, ending at its last row, exit 0."""
+    doc = json.loads(PLAN.read_text())
+    doc["trajectory"] = {"t": [0.0, 0.1, 0.2, 0.3], "q": [[0.0] * 4, [0.05] * 4, [0.1] * 4, [0.1, 0.1, 0.1, 0.12]]}
+    path = tmp_path / "plan_traj.json"
+    path.write_text(json.dumps(doc))
+    with inproc_emulator(tmp_path) as emu:
+        r = send(emu.port, tmp_path / "run.jsonl", *FAST, plan=path)
+        elog = emu.stop()
+    assert r.returncode == 0, r.stderr
+    sps = tx(read_jsonl(tmp_path / "run.jsonl"), "SETPOINT")
+    assert sps[0]["ref_urad"] == [0, 0, 0, 0] and sps[-1]["ref_urad"] == [100000, 100000, 100000, 120000]
+    assert elog[-1]["mode"] == "HOLD" and elog[-1]["ref_urad"] == [100000, 100000, 100000, 120000]
