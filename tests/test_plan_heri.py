@@ -199,3 +199,19 @@ def test_reference_urdf_with_hand_data_plans_like_the_profile(rosee, tmp_path):
         assert [c["finger"] for c in a["contacts"]] == [c["finger"] for c in b["contacts"]]
         for ca, cb in zip(a["contacts"], b["contacts"], strict=True):
             np.testing.assert_allclose(ca["point"], cb["point"], atol=1e-6)
+
+
+def test_object03_reason_states_the_friction_the_pinch_needs(heri):
+    """The no_grasp reason names the μ that would balance the soft pinch: at least the lean of the
+    squeeze line, tan(atan(Δz/Δy)) between the two crossings (true cone), and at most 0.6."""
+    import re
+
+    doc = plan_doc(heri, "object03", PlanSettings(contact_model="soft"))
+    assert doc["status"] == "no_grasp"
+    m = re.search(r"would need friction μ ≥ ([0-9.]+)", doc["reason"])
+    assert m, doc["reason"]
+    pts = {r["finger"]: np.array(r["crossings"][0]["point"]) for r in doc["regions"] if r["points"]}
+    d = pts["finger_2"] - pts["thumb"]
+    lean = abs(d[2]) / abs(d[1])
+    assert lean == pytest.approx(0.536, abs=0.01)
+    assert lean <= float(m.group(1)) <= 0.6

@@ -276,11 +276,42 @@ def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[Prim
     if not fs.feasible:
         why = (f"no admissible contact forces balance the load: residual {fs.residual:.3g} "
                f"(friction cones, f_n ≥ {s.min_normal_force:g} N, torque and headroom limits)")
+        need = friction_needed(pl.solver(), data)
+        if need is not None:
+            why += f"; these contacts would need friction μ ≥ {need:.3g} (profile: {min(mu):g})"
+        else:
+            why += ("; more friction alone would not help: two point contacts cannot resist the load's moment"
+                    " about the line through them (try --contact-model soft)" if len(cf) == 2 and not soft
+                    else "; more friction alone would not help (torque or headroom limits)")
         return finish("no_grasp", why, (), sel.holds, sel.margin, sel.method, fs.residual, idle, pen)
     if s.require_force_closure and not sel.holds:
         return finish("no_grasp", "the contacts are not in force closure (--require-force-closure)", (),
                       False, 0.0, sel.method, fs.residual, idle, pen)
     return finish("ok", None, contacts, sel.holds, sel.margin, sel.method, fs.residual, motors, pen)
+
+
+def friction_needed(solver: Any, data: ForceInput, top: float = 2.0, steps: int = 12) -> float | None:
+    """Smallest common scale of the contacts' μ (reported as the lowest μ) that makes eq. 19 feasible.
+
+    Bisection on the friction scale with the same solver; None when even `top`·max(μ) fails, i.e.
+    friction is not what keeps the load from being balanced. Runs only when a plan fails.
+    """
+    import dataclasses
+
+    base = np.asarray(data.friction, dtype=float)
+    if base.size == 0 or base.min() <= 0:
+        return None
+    hi = top / float(base.min())
+    if not solver.solve(dataclasses.replace(data, friction=base * hi)).feasible:
+        return None
+    lo = 1.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if solver.solve(dataclasses.replace(data, friction=base * mid)).feasible:
+            hi = mid
+        else:
+            lo = mid
+    return float(base.min() * hi)
 
 
 def _timing(t: dict[str, float]) -> dict[str, float]:
