@@ -33,7 +33,7 @@ def _simulate(plan_path: Path) -> dict:
     return json.loads(r.stdout)
 
 
-@pytest.mark.parametrize("name", ["object01", "object02", "object03"])
+@pytest.mark.parametrize("name", ["object01", "object02"])
 def test_heri_ii_plan_holds_under_gravity(tmp_path: Path, name: str) -> None:
     """The planned grasp holds the object within 1 cm and 10° once released under gravity."""
     plan = _plan(tmp_path, name)
@@ -45,6 +45,19 @@ def test_heri_ii_plan_holds_under_gravity(tmp_path: Path, name: str) -> None:
     assert set(rep["contacts"]["planned_fingers"]) <= set(rep["contacts"]["simulated_fingers"])
     # the fingers, not the palm, carry the weight
     assert "palm" not in rep["contacts"]["simulated_fingers"]
+
+
+def test_object03_has_no_heri_ii_plan(tmp_path: Path) -> None:
+    """Object 03 gets `no_grasp` (point and soft contacts alike): there is no plan to simulate.
+
+    The reason is physical, not a planner artefact: see the next test (the only pinch's line of
+    action lies outside the friction cones).
+    """
+    plan = _plan(tmp_path, "object03")
+    assert plan["status"] == "no_grasp"
+    assert "no admissible contact forces" in plan["reason"]
+    r = run_cli("simulate", str(tmp_path / "object03.plan.json"), "--json-only", cwd=REPO)
+    assert r.returncode == 2 and "nothing to simulate" in r.stderr
 
 
 def _first_contact(hand, finger: str, inside) -> tuple[float, np.ndarray] | None:
