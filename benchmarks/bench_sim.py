@@ -1,16 +1,20 @@
 """Wall time of `eegrasp simulate` (2 s of simulated time) on this machine, per step size.
 
-Usage: PYTHONPATH=. python benchmarks/bench_sim.py [PLAN --profile PROFILE ...]
-Without arguments: the test gripper plan, and HERI II (shipped profile, and the reference URDF with
-its STL hulls when ../shared is present) closing on the paper's object 01 with fixed references.
-Prints one line per case: step size, steps, wall time of the stepping loop, compile time.
+Usage: PYTHONPATH=. python benchmarks/bench_sim.py [PLAN --profile PROFILE]
+Without arguments: the test gripper plan, the HERI II plans of the paper's objects 01 and 02 (made
+with `eegrasp plan` on the fly), and HERI II from the reference URDF (STL convex hulls) closing on
+object 01 with fixed references when ../shared is present. Prints one line per case and step size:
+steps, wall time of the stepping loop (median of 5), compile time, and one whole CLI call.
 """
 
 from __future__ import annotations
 
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +32,14 @@ SHARED = Path(os.environ.get("EEGRASP_SHARED", REPO.parent / "shared"))
 REPEAT = 5
 
 
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    """Run the CLI from the repository."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    return subprocess.run(
+        [sys.executable, "-m", "eegrasp", *args], capture_output=True, text=True, cwd=REPO, env=env, check=False
+    )
+
+
 def bench_plan(plan_path: Path, profile: Path, dt: float) -> tuple[float, float, int, bool]:
     """Median wall time of simulate_plan over REPEAT runs."""
     plan = read_plan(plan_path)
@@ -40,7 +52,7 @@ def bench_plan(plan_path: Path, profile: Path, dt: float) -> tuple[float, float,
     return statistics.median(walls), statistics.median(comps), rep["simulation"]["steps"], rep["held"]
 
 
-def bench_heri(hand, dt: float) -> tuple[float, float, int, bool]:
+def bench_fixed(hand, dt: float) -> tuple[float, float, int, bool]:
     """HERI II on object 01 (paper pose, ZYZ 90/−90/0), motors to 0.5/0.5/0.5/0.8 rad."""
     from scipy.spatial.transform import Rotation
 
@@ -67,29 +79,44 @@ def bench_heri(hand, dt: float) -> tuple[float, float, int, bool]:
 
 def main() -> None:
     """Run the cases and print the figures."""
-    cases = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench_sim_"))
+    cases: list[tuple[str, object, Path | None, Path | None]] = []
     args = sys.argv[1:]
     if args:
         plan, profile = Path(args[0]), Path(args[args.index("--profile") + 1])
-        cases.append((f"{plan.name}", lambda dt: bench_plan(plan, profile, dt)))
+        cases.append((plan.name, lambda dt: bench_plan(plan, profile, dt), plan, profile))
     else:
         data = REPO / "tests" / "data" / "sim"
-        cases.append(
-            ("gripper box plan", lambda dt: bench_plan(data / "gripper_box.plan.json", data / "gripper.yaml", dt))
-        )
-        heri = load_hand(REPO / "profiles" / "heri_ii.yaml")
-        cases.append(("HERI II profile, object 01", lambda dt: bench_heri(heri, dt)))
+        gp, gprof = data / "gripper_box.plan.json", data / "gripper.yaml"
+        cases.append(("gripper box plan", lambda dt: bench_plan(gp, gprof, dt), gp, gprof))
+        heri = REPO / "profiles" / "heri_ii.yaml"
+        for name in ("object01", "object02"):
+            out = tmp / f"{name}.json"
+            r = _cli("plan", "profiles/heri_ii.yaml", f"objects/{name}.yaml", "-o", str(out))
+            if r.returncode != 0:
+                print(f"{name}: eegrasp plan failed: {r.stderr.strip()}")
+                continue
+            cases.append((f"HERI II plan, {name}", lambda dt, out=out: bench_plan(out, heri, dt), out, heri))
         urdf = SHARED / "reference" / "rosee" / "configs" / "urdf" / "heri_II.urdf"
         if urdf.is_file():
             ref = load_hand(urdf, packages={"end_effector": SHARED / "reference" / "rosee"})
-            cases.append(("HERI II reference URDF (STL hulls), object 01", lambda dt: bench_heri(ref, dt)))
+            cases.append(
+                ("HERI II reference URDF (STL hulls), fixed refs", lambda dt: bench_fixed(ref, dt), None, None)
+            )
     print(f"median of {REPEAT} runs; 2.0 s simulated per run; {os.cpu_count()} CPUs")
-    for name, fn in cases:
+    for name, fn, plan_path, profile in cases:
         for dt in (0.001, 0.002):
             wall, comp, steps, held = fn(dt)
             print(
                 f"{name:48s} dt={dt * 1e3:.1f} ms  steps={steps:5d}  wall={wall:.3f} s  "
                 f"compile={comp:.3f} s  x{2.0 / wall:.0f} real time  held={held}"
+            )
+        if plan_path is not None:
+            t0 = time.perf_counter()
+            r = _cli("simulate", str(plan_path), "--profile", str(profile), "--json-only")
+            print(
+                f"{name:48s} whole `eegrasp simulate` call (dt 2 ms): {time.perf_counter() - t0:.2f} s"
+                f"{'' if r.returncode == 0 else ' FAILED'}"
             )
 
 
