@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from eegrasp.sim.sqmesh import mesh_volume, superquadric_mesh, superquadric_volume
 
@@ -40,3 +42,20 @@ def test_mesh_is_deterministic() -> None:
     V1, F1 = superquadric_mesh([0.02, 0.02, 0.03], [0.3, 0.7])
     V2, F2 = superquadric_mesh([0.02, 0.02, 0.03], [0.3, 0.7])
     assert V1.tobytes() == V2.tobytes() and F1.tobytes() == F2.tobytes()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    a=st.tuples(*[st.floats(0.005, 0.1)] * 3),
+    e1=st.floats(0.1, 2.0),
+    e2=st.floats(0.1, 2.0),
+    k=st.floats(0.2, 5.0),
+)
+def test_mesh_volume_bounds_and_scaling(a: tuple[float, float, float], e1: float, e2: float, k: float) -> None:
+    """The inscribed mesh never exceeds the closed-form volume, stays within 5 % of it (worst on a
+    20 × 20 grid of ε: 0.7 %), and scales as k³."""
+    V, F = superquadric_mesh(a, (e1, e2))
+    vol, exact = mesh_volume(V, F), superquadric_volume(a, (e1, e2))
+    assert 0.95 * exact <= vol <= exact * (1 + 1e-9)
+    Vk, Fk = superquadric_mesh([k * x for x in a], (e1, e2))
+    assert mesh_volume(Vk, Fk) == pytest.approx(k**3 * vol, rel=1e-9)
