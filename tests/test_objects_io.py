@@ -267,7 +267,7 @@ def test_bad_files(tmp_path: Path, content: bytes, problem: str) -> None:
 
 def test_missing_file_and_directory(tmp_path: Path) -> None:
     """A missing path or a directory is an input error, not a traceback."""
-    with pytest.raises(InputError, match="cannot read"):
+    with pytest.raises(InputError, match=r"nope\.yaml: object file not found"):
         load_object(tmp_path / "nope.yaml")
     with pytest.raises(InputError, match="directory"):
         load_object(tmp_path)

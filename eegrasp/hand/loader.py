@@ -16,29 +16,10 @@ from eegrasp.hand.model import Hand
 
 
 def load_yaml_document(path: Path, what: str = "profile") -> Any:
-    """Read a YAML file safely: bounded size, no aliases (no alias bombs), one-line errors."""
-    import yaml
+    """Read a YAML profile safely (bounded, no aliases, no duplicate keys, one-line errors)."""
+    from eegrasp.textfile import load_yaml
 
-    text = read_text(path, what)
-
-    class NoAliasLoader(yaml.SafeLoader):
-        """SafeLoader that refuses aliases, so a small file cannot expand into a huge document."""
-
-        def compose_node(self, parent: Any, index: Any) -> Any:  # type: ignore[override]
-            if self.check_event(yaml.AliasEvent):
-                event = self.peek_event()
-                raise yaml.YAMLError(f"YAML aliases (*{event.anchor}) are not supported at line "
-                                     f"{event.start_mark.line + 1}")
-            return super().compose_node(parent, index)
-
-    try:
-        return yaml.load(text, Loader=NoAliasLoader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        place = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        raise InputError.at(path, place, f"YAML syntax error: {exc.problem}", "fix the YAML syntax") from None
-    except yaml.YAMLError as exc:
-        raise InputError.at(path, None, f"YAML error: {exc}", "fix the YAML") from None
+    return load_yaml(path, what)
 
 
 def _kind(path: Path) -> str:

@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.spatial.transform import Rotation
 
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
+from eegrasp.textfile import load_yaml
 
 MAX_BYTES = 1_000_000  # an object file is a few hundred bytes; refuse anything this large
 LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -104,66 +104,9 @@ class ObjectSpec:
 
 
 # ------------------------------------------------------------------------------ YAML loading
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe loader that refuses duplicate keys (PyYAML silently keeps the last one)."""
-
-
-def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    """Build a mapping, raising on a repeated key with its line number."""
-    seen: dict[Any, int] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
-            )
-        seen[key] = key_node.start_mark.line
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
 def read_yaml(path: Path) -> Any:
-    """Read a small YAML file safely: size, encoding and syntax problems become one-line InputErrors."""
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise InputError.at(
-            path, None, f"cannot read the file ({exc.strerror or exc})", "check the path"
-        ) from None
-    if path.is_dir():
-        raise InputError.at(path, None, "is a directory, not an object file", "give a .yaml file")
-    if size > MAX_BYTES:
-        raise InputError.at(
-            path,
-            None,
-            f"file is {size} bytes, too large for an object description",
-            f"an object file is a few hundred bytes (limit {MAX_BYTES})",
-        )
-    raw = path.read_bytes()
-    if b"\x00" in raw:
-        raise InputError.at(path, None, "binary file (contains NUL bytes)", "give a YAML text file")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError.at(
-            path, None, f"not UTF-8 text (byte {exc.start})", "save the file as UTF-8"
-        ) from None
-    if not text.strip():
-        raise InputError.at(path, None, "empty file", "describe the object (see docs/objects.md)")
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError.at(path, where, f"YAML syntax error: {problem}", "fix the YAML syntax") from None
-    if data is None:
-        raise InputError.at(
-            path, None, "empty file (only comments)", "describe the object (see docs/objects.md)"
-        )
-    return data
+    """Read a small YAML file safely: size, encoding, duplicate keys and syntax become one-line InputErrors."""
+    return load_yaml(path, "object file", max_bytes=MAX_BYTES)
 
 
 def _check_keys(src: object, place: str, data: dict, allowed: tuple[str, ...]) -> None:
