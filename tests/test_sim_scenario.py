@@ -144,3 +144,15 @@ def test_default_profile_comes_from_the_plan() -> None:
     r = run_cli("simulate", str(PLAN), "--json-only", cwd=REPO)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["profile"] == "tests/data/sim/gripper.yaml"
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--timestep", "0.5"), ("--disturbance", "-1"), ("--max-displacement", "0"), ("--max-rotation", "-5")],
+)
+def test_bad_options_exit_2_naming_the_option(option: str, value: str) -> None:
+    """Out-of-range options: exit 2, nothing on stdout, the option named on stderr."""
+    pytest.importorskip("mujoco")
+    r = run_cli("simulate", str(PLAN), "--profile", str(PROFILE), "--json-only", option, value)
+    assert r.returncode == 2 and r.stdout == ""
+    assert option in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -58,10 +58,15 @@ def simulate_plan(
     The scene is the simulated model with a keyframe `grasp`: the state at the instant of release.
     """
     opt = options or SimulateOptions()
-    if not (0 < opt.timestep <= 0.01):
-        raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0005 to 0.01 s")
-    if opt.disturbance_fraction < 0 or opt.max_displacement <= 0 or opt.max_rotation_deg <= 0:
-        raise InputError.at("options", None, "disturbance must be ≥ 0 and the hold bounds > 0", "fix the options")
+    if not (1e-4 <= opt.timestep <= 0.01):
+        raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0001 to 0.01 s")
+    if not opt.disturbance_fraction >= 0:
+        raise InputError.at("--disturbance", None, f"{opt.disturbance_fraction} is negative", "use 0 or more")
+    for name, value in (("--max-displacement", opt.max_displacement), ("--max-rotation", opt.max_rotation_deg)):
+        if not value > 0:
+            raise InputError.at(name, None, f"{value} is not positive", "give a positive bound")
+    if not opt.density > 0:
+        raise InputError.at("--density", None, f"{opt.density} is not positive", "give a density in kg/m³")
     check_motors(plan, hand, profile)
     warnings: list[str] = list(getattr(hand, "warnings", ()))
     mass, mass_source = object_mass(plan, opt.density)
