@@ -174,10 +174,10 @@ def link_fingers(hand: Any) -> dict[str, str | None]:
     for finger in hand.fingers:
         for link in finger.links:
             owners.setdefault(link, []).append(finger.name)
-    # links below a finger's tip (e.g. a tip frame) belong to that finger too
     out: dict[str, str | None] = {}
     for link, names in owners.items():
         out[link] = names[0] if len(set(names)) == 1 else None
+    # links below a finger's tip (e.g. a tip frame) belong to that finger too
     children: dict[str, list[str]] = {}
     for j in hand.joints:
         children.setdefault(j.parent, []).append(j.child)
@@ -192,6 +192,15 @@ def link_fingers(hand: Any) -> dict[str, str | None]:
 
 
 # --------------------------------------------------------------------------------- couplings
+def _polyfit(x: np.ndarray, y: np.ndarray, deg: int) -> tuple[tuple[float, float, float, float, float], float]:
+    """Least-squares polynomial y(x) of degree `deg` as 5 monomial coefficients, and its max error."""
+    poly = np.polynomial.Polynomial.fit(x, y, deg).convert()
+    c = np.zeros(5)
+    c[: len(poly.coef)] = poly.coef
+    err = float(np.max(np.abs(np.polynomial.polynomial.polyval(x, c) - y)))
+    return (float(c[0]), float(c[1]), float(c[2]), float(c[3]), float(c[4])), err
+
+
 def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
     """Express every non-actuated, non-fixed joint as a quartic of its actuated root (or at rest).
 
@@ -217,20 +226,12 @@ def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
         qa = np.tile(base, (samples, 1))
         qa[:, a] = x
         y = np.asarray(hand.joint_positions(qa), dtype=float)[:, jidx]
-        fit = None
-        for deg, kind in ((1, "linear"), (4, "polynomial")):
-            poly = np.polynomial.Polynomial.fit(x, y, deg).convert()
-            c = np.zeros(5)
-            c[: len(poly.coef)] = poly.coef
-            err = float(np.max(np.abs(np.polynomial.polynomial.polyval(x, c) - y)))
-            scale = max(1.0, float(np.max(np.abs(y))))
-            if deg == 1 and err <= 1e-9 * scale:
-                fit = CouplingFit(joint.name, root, tuple(float(v) for v in c), 0.0, True, kind)
-                break
-            if deg == 4:
-                fit = CouplingFit(joint.name, root, tuple(float(v) for v in c), err, False, kind)
-        assert fit is not None
-        fits.append(fit)
+        c1, err1 = _polyfit(x, y, 1)
+        if err1 <= 1e-9 * max(1.0, float(np.max(np.abs(y)))):
+            fits.append(CouplingFit(joint.name, root, c1, 0.0, True, "linear"))
+        else:
+            c4, err4 = _polyfit(x, y, 4)
+            fits.append(CouplingFit(joint.name, root, c4, err4, False, "polynomial"))
     return tuple(fits)
 
 
