@@ -47,6 +47,17 @@ def test_heri_ii_plan_holds_under_gravity(tmp_path: Path, name: str) -> None:
     assert "palm" not in rep["contacts"]["simulated_fingers"]
 
 
+@pytest.mark.parametrize("name", ["sphere", "cylinder", "box", "ellipsoid"])
+def test_shipped_shapes_hold_with_disturbances(tmp_path: Path, name: str) -> None:
+    """The shipped shapes are placed where HERI II grasps them: the plans hold in physics, disturbances
+    (±25 % of the weight along each axis) included."""
+    plan = _plan(tmp_path, name)
+    assert plan["status"] == "ok" and plan["force_closure"]["holds"] is True
+    rep = _simulate(tmp_path / f"{name}.plan.json")
+    assert rep["held"] is True, [(p["name"], p.get("max_displacement_m"), p.get("max_rotation_deg"))
+                                 for p in rep["phases"]]
+
+
 def test_object03_has_no_heri_ii_plan(tmp_path: Path) -> None:
     """Object 03 gets `no_grasp` (point and soft contacts alike): there is no plan to simulate.
 
