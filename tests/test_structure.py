@@ -21,4 +21,6 @@ def test_cli_import_is_light() -> None:
 def test_help_lists_every_command() -> None:
     out = subprocess.run([sys.executable, "-m", "eegrasp", "--help"], capture_output=True, text=True, cwd=REPO)
     assert out.returncode == 0
-    assert "check" in out.stdout
+    listed = out.stdout.split("Commands:")[1].split()
+    for cmd in ("check", "extract", "plan", "send", "emulate", "simulate", "model"):
+        assert cmd in listed, cmd
