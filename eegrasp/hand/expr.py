@@ -196,10 +196,11 @@ def _small_int(node: Node) -> int | None:
     return None
 
 
-def _ipow(a: Any, k: int, np: Any) -> Any:
+def _ipow(a: Any, k: int) -> Any:
+    """a**k for a small integer k by repeated multiplication (exact, and much faster than np.power)."""
     if k < 0:
-        return 1.0 / _ipow(a, -k, np)
-    out = np.ones_like(a)
+        return 1.0 / _ipow(a, -k)
+    out: Any = 1.0
     base = a
     while k:
         if k & 1:
@@ -209,88 +210,126 @@ def _ipow(a: Any, k: int, np: Any) -> Any:
     return out
 
 
-def _evaluate(node: Node, x: Any, np: Any) -> tuple[Any, Any]:
-    """Forward-mode evaluation: return (value, d value / dx) as numpy arrays."""
+# Each function: (value(u), derivative(u)) for the unary whitelist.
+def _unary_table(np: Any) -> dict[str, Any]:
+    def log_(u: Any) -> tuple[Any, Any]:
+        return np.log(u), 1.0 / u
+
+    return {
+        "sin": lambda u: (np.sin(u), np.cos(u)),
+        "cos": lambda u: (np.cos(u), -np.sin(u)),
+        "tan": lambda u: (np.tan(u), 1.0 + np.tan(u) ** 2),
+        "asin": lambda u: (np.arcsin(u), 1.0 / np.sqrt(1.0 - u * u)),
+        "acos": lambda u: (np.arccos(u), -1.0 / np.sqrt(1.0 - u * u)),
+        "atan": lambda u: (np.arctan(u), 1.0 / (1.0 + u * u)),
+        "sinh": lambda u: (np.sinh(u), np.cosh(u)),
+        "cosh": lambda u: (np.cosh(u), np.sinh(u)),
+        "tanh": lambda u: (np.tanh(u), 1.0 - np.tanh(u) ** 2),
+        "exp": lambda u: (np.exp(u), np.exp(u)),
+        "ln": log_,
+        "log": log_,  # muParser: log and ln are both base e
+        "log2": lambda u: (np.log2(u), 1.0 / (u * math.log(2.0))),
+        "log10": lambda u: (np.log10(u), 1.0 / (u * math.log(10.0))),
+        "sqrt": lambda u: (np.sqrt(u), 0.5 / np.sqrt(u)),
+        "abs": lambda u: (np.abs(u), np.sign(u)),
+        "sign": lambda u: (np.sign(u), 0.0 * u),
+        "rint": lambda u: (np.rint(u), 0.0 * u),
+    }
+
+
+Compiled = Any  # a float (constant sub-expression) or a callable x -> (value, derivative)
+
+
+def _compile(node: Node, np: Any, table: dict[str, Any]) -> Compiled:
+    """Compile a tree to forward-mode closures, folding constant sub-expressions to floats."""
     op = node.op
     if op == "num":
-        return np.full_like(x, node.args[0]), np.zeros_like(x)
+        return float(node.args[0])
     if op == "var":
-        return x, np.ones_like(x)
+        return lambda x: (x, 1.0)
     if op == "neg":
-        v, d = _evaluate(node.args[0], x, np)
-        return -v, -d
-    if op in ("add", "sub", "mul", "div", "pow"):
-        a, da = _evaluate(node.args[0], x, np)
-        b, db = _evaluate(node.args[1], x, np)
-        if op == "add":
-            return a + b, da + db
-        if op == "sub":
-            return a - b, da - db
-        if op == "mul":
-            return a * b, da * b + a * db
-        if op == "div":
-            return a / b, (da * b - a * db) / (b * b)
-        k = _small_int(node.args[1])
-        if k is not None:  # integer powers by multiplication: exact, and ~10x faster than np.power
-            value = _ipow(a, k, np)
-            return value, (k * _ipow(a, k - 1, np) * da if k != 0 else np.zeros_like(a))
-        value = np.power(a, b)
-        exp_const = node.args[1].op == "num" or (node.args[1].op == "neg" and node.args[1].args[0].op == "num")
-        if exp_const:
-            # d(a^c) = c a^(c-1) da: valid for negative bases with integer exponents too.
-            deriv = b * np.power(a, b - 1.0) * da
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                log_a = np.where(a > 0, np.log(np.where(a > 0, a, 1.0)), 0.0)
-                deriv = value * (db * log_a + np.where(a != 0, b * da / np.where(a != 0, a, 1.0), 0.0))
-        return value, deriv
+        a = _compile(node.args[0], np, table)
+        if not callable(a):
+            return -a
+        return lambda x: tuple(-t for t in a(x))
     if op == "call":
         name = node.args[0]
         if name in BINARY_FUNCTIONS:
-            a, da = _evaluate(node.args[1], x, np)
-            b, db = _evaluate(node.args[2], x, np)
-            pick_a = a <= b if name == "min" else a >= b
-            return np.where(pick_a, a, b), np.where(pick_a, da, db)
-        u, du = _evaluate(node.args[1], x, np)
-        if name == "sin":
-            return np.sin(u), np.cos(u) * du
-        if name == "cos":
-            return np.cos(u), -np.sin(u) * du
-        if name == "tan":
-            t = np.tan(u)
-            return t, (1.0 + t * t) * du
-        if name == "asin":
-            return np.arcsin(u), du / np.sqrt(1.0 - u * u)
-        if name == "acos":
-            return np.arccos(u), -du / np.sqrt(1.0 - u * u)
-        if name == "atan":
-            return np.arctan(u), du / (1.0 + u * u)
-        if name == "sinh":
-            return np.sinh(u), np.cosh(u) * du
-        if name == "cosh":
-            return np.cosh(u), np.sinh(u) * du
-        if name == "tanh":
-            t = np.tanh(u)
-            return t, (1.0 - t * t) * du
-        if name == "exp":
-            e = np.exp(u)
-            return e, e * du
-        if name in ("ln", "log"):  # muParser: log and ln are both base e
-            return np.log(u), du / u
-        if name == "log2":
-            return np.log2(u), du / (u * math.log(2.0))
-        if name == "log10":
-            return np.log10(u), du / (u * math.log(10.0))
-        if name == "sqrt":
-            s = np.sqrt(u)
-            return s, du / (2.0 * s)
-        if name == "abs":
-            return np.abs(u), np.sign(u) * du
-        if name == "sign":
-            return np.sign(u), np.zeros_like(u)
-        if name == "rint":
-            return np.rint(u), np.zeros_like(u)
-    raise ExpressionError(f"internal: unknown node {op!r}")  # pragma: no cover
+            a = _compile(node.args[1], np, table)
+            b = _compile(node.args[2], np, table)
+            if not callable(a) and not callable(b):
+                return float(min(a, b) if name == "min" else max(a, b))
+            fa = a if callable(a) else (lambda x, c=a: (c, 0.0))
+            fb = b if callable(b) else (lambda x, c=b: (c, 0.0))
+
+            def minmax(x: Any) -> tuple[Any, Any]:
+                va, da = fa(x)
+                vb, db = fb(x)
+                pick = (va <= vb) if name == "min" else (va >= vb)
+                return np.where(pick, va, vb), np.where(pick, da, db)
+
+            return minmax
+        f = table[name]
+        u = _compile(node.args[1], np, table)
+        if not callable(u):
+            return float(f(np.float64(u))[0])
+
+        def call(x: Any) -> tuple[Any, Any]:
+            vu, du = u(x)
+            v, d = f(vu)
+            return v, d * du
+
+        return call
+    a = _compile(node.args[0], np, table)
+    b = _compile(node.args[1], np, table)
+    ca, cb = not callable(a), not callable(b)
+    if ca and cb:  # constant: evaluate with numpy scalars (inf/nan behave as at run time)
+        x0 = np.float64(0.0)
+        return float(_binary(op, node, lambda _x: (np.float64(a), 0.0), lambda _x: (np.float64(b), 0.0), np)(x0)[0])
+    fa = (lambda x, c=a: (c, 0.0)) if ca else a
+    fb = (lambda x, c=b: (c, 0.0)) if cb else b
+    return _binary(op, node, fa, fb, np)
+
+
+def _binary(op: str, node: Node, fa: Any, fb: Any, np: Any) -> Any:
+    """Closure for one binary operator on two compiled operands (value, derivative)."""
+    if op == "add":
+        return lambda x: tuple(p + q for p, q in zip(fa(x), fb(x), strict=True))
+    if op == "sub":
+        return lambda x: tuple(p - q for p, q in zip(fa(x), fb(x), strict=True))
+    if op == "mul":
+        def mul(x: Any) -> tuple[Any, Any]:
+            a, da = fa(x)
+            b, db = fb(x)
+            return a * b, da * b + a * db
+
+        return mul
+    if op == "div":
+        def div(x: Any) -> tuple[Any, Any]:
+            a, da = fa(x)
+            b, db = fb(x)
+            return a / b, (da * b - a * db) / (b * b)
+
+        return div
+    k = _small_int(node.args[1])
+    if k is not None:
+        def ipow(x: Any) -> tuple[Any, Any]:
+            a, da = fa(x)
+            return _ipow(a, k), (k * _ipow(a, k - 1) * da if k != 0 else 0.0 * a)
+
+        return ipow
+
+    def power(x: Any) -> tuple[Any, Any]:
+        a, da = fa(x)
+        b, db = fb(x)
+        value = np.power(a, b)
+        # d(a^b) = a^b (b' ln a + b a'/a), with the terms guarded where a ≤ 0 or a = 0
+        a_arr = np.asarray(a, dtype=float)
+        log_a = np.log(np.where(a_arr > 0, a_arr, 1.0))
+        ratio = np.where(a_arr != 0, np.asarray(da, dtype=float) / np.where(a_arr != 0, a_arr, 1.0), 0.0)
+        return value, value * (db * np.where(a_arr > 0, log_a, 0.0) + b * ratio)
+
+    return power
 
 
 @dataclass(frozen=True)
@@ -302,17 +341,29 @@ class Expression:
 
     @classmethod
     def compile(cls, text: str) -> Expression:
-        """Parse and check `text`; probe it once so domain problems surface at load time."""
-        return cls(text=text, tree=parse(text))
+        """Parse and check `text`, then compile it to numpy closures (constants folded)."""
+        import numpy as np
+
+        tree = parse(text)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            fn = _compile(tree, np, _unary_table(np))
+        expr = cls(text=text, tree=tree)
+        object.__setattr__(expr, "_fn", fn)
+        return expr
 
     def value_and_derivative(self, x: Any) -> tuple[Any, Any]:
-        """Evaluate at `x` (array): returns (f(x), f'(x)), exact, as float arrays."""
+        """Evaluate at `x` (array): returns (f(x), f'(x)), exact, as float arrays of x's shape."""
         import numpy as np
 
         xa = np.asarray(x, dtype=float)
+        fn = self.__dict__.get("_fn")
+        if fn is None:
+            fn = _compile(self.tree, np, _unary_table(np))
+            object.__setattr__(self, "_fn", fn)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
-            v, d = _evaluate(self.tree, xa, np)
-        return np.asarray(v, dtype=float), np.asarray(d, dtype=float)
+            v, d = fn(xa) if callable(fn) else (fn, 0.0)
+        return (np.broadcast_to(np.asarray(v, dtype=float), xa.shape).copy(),
+                np.broadcast_to(np.asarray(d, dtype=float), xa.shape).copy())
 
     def __call__(self, x: Any) -> Any:
         """Evaluate the value only."""
