@@ -7,6 +7,7 @@ between runs (write it as zeros with `timing=False` for byte-identical files).
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -126,3 +127,32 @@ def plan_document(
 def dumps_plan(doc: dict[str, Any]) -> str:
     """The plan as JSON text (2-space indent, trailing newline)."""
     return dumps(doc) + "\n"
+
+
+def _reject_constant(name: str) -> Any:
+    """json hook: NaN and Infinity are not plan numbers."""
+    raise ValueError(f"non-finite number {name}")
+
+
+def parse_plan_document(name: object, data: bytes | str) -> dict[str, Any]:
+    """Parse plan bytes/text and check it is one `eegrasp/plan@1` JSON object (exit-2 errors otherwise).
+
+    Shared by every reader of plans (`send`, `simulate`), which then check the fields they use.
+    """
+    from eegrasp.errors import InputError
+
+    fix = "give a plan written by `eegrasp plan`"
+    try:
+        text = data.decode("utf-8") if isinstance(data, bytes) else data
+        doc = json.loads(text, parse_constant=_reject_constant)
+    except UnicodeDecodeError:
+        raise InputError.at(name, None, "not UTF-8 text", "give a JSON plan") from None
+    except json.JSONDecodeError as exc:
+        raise InputError.at(name, f"line {exc.lineno}", f"not valid JSON ({exc.msg})", fix) from None
+    except ValueError as exc:
+        raise InputError.at(name, None, f"not valid JSON ({exc})", fix) from None
+    if not isinstance(doc, dict):
+        raise InputError.at(name, None, "the plan is not a JSON object", fix)
+    if doc.get("schema") != SCHEMA:
+        raise InputError.at(name, "schema", f"expected {SCHEMA!r}, got {doc.get('schema')!r}", fix)
+    return doc

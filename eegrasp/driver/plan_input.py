@@ -8,7 +8,6 @@ shape and speed. Every failure is one `InputError` line naming the file, the fie
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -20,8 +19,8 @@ import numpy as np
 from eegrasp.driver.frames import FINGERS, MOTORS
 from eegrasp.driver.stream import PlanPath
 from eegrasp.errors import InputError
+from eegrasp.plan import parse_plan_document
 
-SCHEMA = "eegrasp/plan@1"
 MAX_CURRENT_MA = 636  # HERI II continuous torque limit 3.3 N·m (primitives.md §7)
 STIFFNESS = 1.981511  # N·m per rad of motor position error
 TORQUE_LIMIT = 3.3  # N·m continuous
@@ -59,11 +58,6 @@ def read_plan_bytes(source: str) -> tuple[str, bytes]:
         ) from None
     except OSError as exc:
         raise InputError.at(p, None, f"cannot read the plan: {exc.strerror}", "check the path") from None
-
-
-def _reject_constant(name: str) -> Any:
-    """json hook: NaN and Infinity are not plan numbers."""
-    raise ValueError(f"non-finite number {name}")
 
 
 def _num(v: Any, where: str, name: str) -> float:
@@ -122,25 +116,7 @@ def validate_plan(
 ) -> PlanInput:
     """Check a plan document and return what `send` needs; raise InputError (exit 2) otherwise."""
     sha = hashlib.sha256(data).hexdigest()
-    try:
-        doc = json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
-    except UnicodeDecodeError:
-        raise InputError.at(name, None, "not UTF-8 text", "give a JSON plan") from None
-    except ValueError as exc:
-        raise InputError.at(
-            name, None, f"not valid JSON ({exc})", "give a plan written by `eegrasp plan`"
-        ) from None
-    if not isinstance(doc, dict):
-        raise InputError.at(
-            name, None, "the plan is not a JSON object", "give a plan written by `eegrasp plan`"
-        )
-    if doc.get("schema") != SCHEMA:
-        raise InputError.at(
-            name,
-            "schema",
-            f"expected {SCHEMA!r}, got {doc.get('schema')!r}",
-            "give a plan written by `eegrasp plan`",
-        )
+    doc = parse_plan_document(name, data)
     status = doc.get("status")
     if status == "no_grasp":
         reason = doc.get("reason") or "no reason given"
@@ -277,8 +253,8 @@ def _inside(v: np.ndarray, limits: np.ndarray, where: str, name: str) -> None:
 def contact_angles_from_file(path: str) -> dict[int, float]:
     """Per-motor contact angles read from a plan's contacts (for `eegrasp emulate --contact-plan`)."""
     name, data = read_plan_bytes(path)
+    doc = parse_plan_document(name, data)
     try:
-        doc = json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
         out = {}
         for j, c in enumerate(doc.get("contacts") or []):
             i = FINGERS.index(c["finger"])

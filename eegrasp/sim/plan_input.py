@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 
 from eegrasp.errors import InputError
+from eegrasp.plan import parse_plan_document
 
-PLAN_SCHEMA = "eegrasp/plan@1"
 GRAVITY = 9.81  # m/s²
 
 
@@ -69,23 +69,15 @@ def _numbers(path: Path, place: str, value: Any, n: int | None = None) -> np.nda
 def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
     """Parse and check a plan file (or `text`, when given) for simulation."""
     path = Path(path)
-    try:
-        raw = json.loads(text if text is not None else path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError.at(path, None, "file not found", "give the path of a plan written by `eegrasp plan`") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError.at(path, None, f"cannot read: {exc}", "check the path and permissions") from None
-    except json.JSONDecodeError as exc:
-        raise InputError.at(path, f"line {exc.lineno}", f"not JSON: {exc.msg}", "give a plan JSON file") from None
-    if not isinstance(raw, dict):
-        raise InputError.at(path, None, "a plan is one JSON object", "give a plan written by `eegrasp plan`")
-    if raw.get("schema") != PLAN_SCHEMA:
-        raise InputError.at(
-            path,
-            "schema",
-            f"expected {PLAN_SCHEMA!r}, got {raw.get('schema')!r}",
-            "give a plan written by `eegrasp plan`",
-        )
+    if text is None:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InputError.at(path, None, "file not found",
+                                "give the path of a plan written by `eegrasp plan`") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError.at(path, None, f"cannot read: {exc}", "check the path and permissions") from None
+    raw = parse_plan_document(path, text)
     if raw.get("status") != "ok":
         reason = raw.get("reason") or "no reason given"
         raise InputError.at(
