@@ -6,10 +6,8 @@ import math
 
 import numpy as np
 
-
-def _spow(c: np.ndarray, e: float) -> np.ndarray:
-    """Signed power sign(c)·|c|^e, the superquadric's parametric building block."""
-    return np.sign(c) * np.abs(c) ** e
+from eegrasp.objects.superquadric import Superquadric
+from eegrasp.objects.superquadric import spow as _spow
 
 
 def superquadric_mesh(
@@ -58,9 +56,5 @@ def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 def superquadric_volume(a: np.ndarray | list[float], epsilon: np.ndarray | list[float]) -> float:
-    """Closed-form volume 2·a1·a2·a3·ε1·ε2·B(ε1/2 + 1, ε1)·B(ε2/2, ε2/2) (Jaklič et al.)."""
-    from scipy.special import beta
-
-    a1, a2, a3 = (float(v) for v in a)
-    e1, e2 = (float(v) for v in epsilon)
-    return 2.0 * a1 * a2 * a3 * e1 * e2 * beta(e1 / 2 + 1, e1) * beta(e2 / 2, e2 / 2)
+    """Closed-form volume of the solid with semi-axes `a` and exponents `epsilon` (`Superquadric.volume`)."""
+    return Superquadric(a=np.asarray(a, dtype=float), eps=np.asarray(epsilon, dtype=float)).volume()
