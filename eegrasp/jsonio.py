@@ -53,3 +53,10 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def probe_writable(folder: str | os.PathLike[str]) -> None:
+    """Create and remove a temp file in `folder`, so an unwritable output fails before any work (OSError)."""
+    fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=folder)
+    os.close(fd)
+    os.unlink(tmp)

@@ -7,13 +7,12 @@ and atomically.
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from eegrasp.errors import InputError
+from eegrasp.jsonio import probe_writable
 
 
 def _check_output_file(path: Path) -> None:
@@ -24,9 +23,7 @@ def _check_output_file(path: Path) -> None:
     if not parent.is_dir():
         raise InputError.at(path, None, f"folder {parent} does not exist", "create it or choose another -o")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=parent)
-        os.close(fd)
-        os.unlink(tmp)
+        probe_writable(parent)
     except OSError as exc:
         raise InputError.at(path, None, f"cannot write here: {exc.strerror}", "choose a writable -o") from None
 

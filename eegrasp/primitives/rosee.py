@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ from typing import Any
 import yaml
 
 from eegrasp.errors import InputError
+from eegrasp.jsonio import probe_writable
 from eegrasp.primitives.model import (
     PRIMITIVE_TYPES,
     Primitive,
@@ -161,9 +161,7 @@ def check_writable_dir(out_dir: Path) -> None:
     if not probe.is_dir():
         raise InputError.at(out_dir, None, f"{probe} is not a directory", "choose a writable -o DIR")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".eegrasp-probe.", dir=probe)
-        os.close(fd)
-        os.unlink(tmp)
+        probe_writable(probe)
     except OSError as exc:
         raise InputError.at(
             out_dir, None, f"output directory is not writable: {exc.strerror}", "choose a writable -o DIR"
