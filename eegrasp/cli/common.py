@@ -1,0 +1,38 @@
+"""Options and helpers shared by several commands: one-line failures, `--package`, `--srdf`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, NoReturn
+
+import typer
+
+from eegrasp.errors import InputError
+
+
+def fail(message: str, code: int = 2) -> NoReturn:
+    """Print one error line on stderr and exit with `code`."""
+    sys.stderr.write(f"eegrasp: error: {message}\n")
+    raise typer.Exit(code)
+
+
+def parse_packages(values: list[str] | None) -> dict[str, Path]:
+    """Turn repeated `--package NAME=DIR` options into a package map."""
+    out: dict[str, Path] = {}
+    for v in values or []:
+        name, sep, path = v.partition("=")
+        if not sep or not name or not path:
+            raise InputError.at("--package", v, "expected NAME=DIR", "write e.g. --package end_effector=../rosee")
+        out[name] = Path(path)
+    return out
+
+
+PackageOpt = Annotated[
+    list[str] | None,
+    typer.Option("--package", help="Resolve package://NAME/... to DIR (repeatable): NAME=DIR."),
+]
+SrdfOpt = Annotated[Path | None, typer.Option("--srdf", help="SRDF file (default: beside the URDF, same stem).")]
+NoCollisionOpt = Annotated[
+    bool, typer.Option("--no-collision", help="Skip collision geometry (meshes are not loaded).")
+]

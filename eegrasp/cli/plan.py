@@ -1,0 +1,110 @@
+"""`eegrasp plan`: plan a grasp and print an eegrasp/plan@1 document."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from eegrasp.cli.app import app
+from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.errors import InputError
+
+
+def parse_wrench(text: str) -> list[float]:
+    """Parse `--wrench "fx,fy,fz,mx,my,mz"` (N, N·m, palm frame) into six finite floats."""
+    import math
+
+    fix = 'write --wrench "fx,fy,fz,mx,my,mz" in N and N·m, e.g. "0,0,-0.98,0,0,0"'
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 6:
+        raise InputError.at("--wrench", repr(text), f"expected 6 numbers, got {len(parts)}", fix)
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise InputError.at("--wrench", repr(text), "not a list of numbers", fix) from None
+    if not all(math.isfinite(v) for v in vals):
+        raise InputError.at("--wrench", repr(text), "NaN or infinite value", fix)
+    return vals
+
+
+@app.command()
+def plan(
+    profile: Annotated[
+        Path, typer.Argument(metavar="PROFILE", help="Hand: YAML profile (with stiffness, friction, opposing finger).")
+    ],
+    obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (superquadric + pose in the palm frame).")],
+    samples: Annotated[int, typer.Option(help="Samples per fingertip workspace.")] = 120,
+    gap: Annotated[float, typer.Option(help="Surface band (virtual inner superquadric), in mm.")] = 3.0,
+    cone_edges: Annotated[int, typer.Option(help="Edges of the friction pyramid.")] = 8,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    primitives: Annotated[
+        Path | None, typer.Option(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract now).")
+    ] = None,
+    contact_method: Annotated[str, typer.Option(help="Contact selection: exact | milp.")] = "exact",
+    contact_model: Annotated[str, typer.Option(help="Contact model: point | soft.")] = "point",
+    torsion_friction: Annotated[
+        float | None, typer.Option(help="Soft-finger torsional friction γ in m (default: the profile's).")
+    ] = None,
+    wrench: Annotated[
+        str | None, typer.Option(help='External load "fx,fy,fz,mx,my,mz" (N, N·m; default: the weight).')
+    ] = None,
+    pose: Annotated[
+        str | None, typer.Option(help='Object pose "px,py,pz,phi,theta,psi[,convention]" (m, deg).')
+    ] = None,
+    require_force_closure: Annotated[
+        bool, typer.Option(help="Answer no_grasp when the contacts are not in force closure.")
+    ] = False,
+    timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
+    srdf: SrdfOpt = None,
+    package: PackageOpt = None,
+) -> None:
+    """Plan a grasp (pre-grasp + grasp phases) and print one eegrasp/plan@1 JSON document."""
+    import hashlib
+
+    import numpy as np
+
+    from eegrasp.hand import load_hand
+    from eegrasp.jsonio import write_atomic
+    from eegrasp.objects.io import load_object, parse_pose
+    from eegrasp.plan import dumps_plan, plan_document
+    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, check_settings, primitive_columns
+
+    settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed,
+                            contact_method=contact_method, contact_model=contact_model,
+                            torsion_friction=torsion_friction, require_force_closure=require_force_closure)
+    check_settings(settings)
+    if output is not None and not output.parent.is_dir():
+        raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
+    explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
+    new_pose = parse_pose(pose) if pose is not None else None
+    packages = parse_packages(package)
+    hand = load_hand(profile, srdf=srdf, packages=packages)
+    check_hand(hand, settings, profile)
+    spec = load_object(obj, new_pose)
+    load = explicit if explicit is not None else spec.external_wrench()
+    if primitives is not None:
+        from eegrasp.primitives import load_primitives
+
+        pset = load_primitives(primitives, hand)
+        source: object = primitives
+    else:
+        from eegrasp.primitives import extract_primitives
+
+        pset = extract_primitives(hand)
+        source = "extracted primitives"
+    cols = primitive_columns(pset.available, hand.n_actuators, source)
+    for w in (*hand.warnings, *spec.warnings):
+        sys.stderr.write(f"eegrasp: warning: {w}\n")
+    result = Planner(settings).plan(hand, spec.superquadric, load, cols)
+    digest = hashlib.sha256(profile.read_bytes()).hexdigest()
+    text = dumps_plan(plan_document(result, hand, str(profile), digest, spec, settings, timing=timing))
+    if output is not None:
+        write_atomic(output, text)
+    else:
+        sys.stdout.write(text)
+    if result.status != "ok":
+        sys.stderr.write(f"eegrasp: no_grasp: {result.reason}\n")
