@@ -39,13 +39,18 @@ def dumps(obj: Any, indent: int | None = 2) -> str:
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> None:
     """Write `data` to `path` atomically: a temp file in the same folder, fsync, then rename."""
     path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
-        with os.fdopen(fd, mode, **({} if isinstance(data, bytes) else {"encoding": "utf-8"})) as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+        if isinstance(data, bytes):
+            with os.fdopen(fd, "wb") as bfh:
+                bfh.write(data)
+                bfh.flush()
+                os.fsync(bfh.fileno())
+        else:
+            with os.fdopen(fd, "w", encoding="utf-8") as tfh:
+                tfh.write(data)
+                tfh.flush()
+                os.fsync(tfh.fileno())
         os.replace(tmp, path)
     except BaseException:
         try:

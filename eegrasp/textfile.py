@@ -57,14 +57,14 @@ def load_yaml(path: str | os.PathLike[str], what: str = "file", max_bytes: int =
     class StrictLoader(yaml.SafeLoader):
         """SafeLoader without aliases and without duplicate keys."""
 
-        def compose_node(self, parent: Any, index: Any) -> Any:  # type: ignore[override]
+        def compose_node(self, parent: Any, index: Any) -> Any:
             if self.check_event(yaml.AliasEvent):
                 event = self.peek_event()
                 raise yaml.MarkedYAMLError(None, None, f"YAML aliases (*{event.anchor}) are not supported",
                                            event.start_mark)
             return super().compose_node(parent, index)
 
-        def construct_mapping(self, node: Any, deep: bool = False) -> Any:  # type: ignore[override]
+        def construct_mapping(self, node: Any, deep: bool = False) -> Any:
             seen: dict[Any, int] = {}
             for key_node, _ in node.value:
                 key = self.construct_object(key_node, deep=deep)

@@ -754,7 +754,7 @@ class Session:
 
     def _build(self) -> Stream:
         """Step 6: the stream from the active reference; too long or too fast → BYE, exit 2."""
-        assert self.plan is not None and self.log is not None
+        assert self.plan is not None and self.log is not None and self.start_state is not None
         start = np.array(self.start_state.ref, float) / 1e6
         s = build_stream(
             start, self.plan.path, self.o.rate, self.o.approach_vel, self.o.approach_vel, self.plan.limits

@@ -87,7 +87,7 @@ def _pieces(start: np.ndarray, path: PlanPath, vmax: float, approach_vel: float)
     if ta > 0:
         pieces.append(("approach", t, t + ta, _mj(start, first, t, ta)))
         t += ta
-    if path.traj_q is not None:
+    if path.traj_q is not None and path.traj_t is not None:
         tt = path.traj_t - path.traj_t[0]
         if tt[-1] > 0:
             from scipy.interpolate import PchipInterpolator

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from eegrasp.vec import vec3
+
 CONVEX_VOLUME_RATIO = 0.99  # a mesh whose volume is ≥ 99 % of its hull's is treated as convex
 
 
@@ -268,7 +270,7 @@ class TipCollider:
                 if best is None or depth > best.depth:
                     n = np.asarray(c.normal, dtype=float)
                     p = np.asarray(c.pos, dtype=float)
-                    best = Contact(max(depth, 0.0), tuple(float(v) for v in n), tuple(float(v) for v in p))
+                    best = Contact(max(depth, 0.0), vec3(n), vec3(p))
         return best
 
     def hull_distance(self, i: int, j: int, Ti: np.ndarray, Tj: np.ndarray) -> float:

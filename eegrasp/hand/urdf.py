@@ -106,7 +106,7 @@ def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path
                 if not uri:
                     raise InputError.at(file, sp, "mesh without filename", "add filename=…")
                 scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
-                shapes.append(RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale))  # type: ignore[arg-type]
+                shapes.append(RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale))
             else:
                 raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere or mesh")
         links.append(RawLink(name, place, shapes))

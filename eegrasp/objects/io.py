@@ -22,6 +22,7 @@ from scipy.spatial.transform import Rotation
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.textfile import load_yaml
+from eegrasp.vec import vec3
 
 MAX_BYTES = 1_000_000  # an object file is a few hundred bytes; refuse anything this large
 LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -118,7 +119,7 @@ def _check_keys(src: object, place: str, data: dict, allowed: tuple[str, ...]) -
             raise InputError.at(src, f"{place}{key}", "unknown field", fix)
 
 
-def _mapping(src: object, place: str, value: Any) -> dict:
+def _mapping(src: object, place: str | None, value: Any) -> dict:
     """Require a YAML mapping."""
     if not isinstance(value, dict):
         raise InputError.at(
@@ -217,7 +218,7 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
             )
         seq = convention_sequence(src, f"{place}.convention", rot["convention"])
         R = Rotation.from_euler(seq, ang * scale).as_matrix()
-        return R, tuple(float(v) for v in np.degrees(ang * scale)), seq
+        return R, vec3(np.degrees(ang * scale)), seq
     for k in ("unit", "convention"):
         if k in rot:
             raise InputError.at(src, f"{place}.{k}", f"not used with {given[0]}", "remove it")
@@ -252,7 +253,7 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
     with _warnings.catch_warnings():  # gimbal lock (θ = 0): any angles reproducing R are fine
         _warnings.simplefilter("ignore", UserWarning)
         eul = Rotation.from_matrix(R).as_euler("ZYZ", degrees=True)
-    return R, tuple(float(v) for v in eul), "ZYZ"
+    return R, vec3(eul), "ZYZ"
 
 
 def _check_above_palm(sq: Superquadric, src: object, place: str) -> None:
@@ -339,7 +340,7 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
         warnings += _exponent_checks(src, "lambda", lam[3:5], start=3)
         a, eps, pos = lam[:3] * ls, lam[3:5], lam[5:8] * lp
         R = Rotation.from_euler(seq, lam[8:11] * la).as_matrix()
-        euler = tuple(float(v) for v in np.degrees(lam[8:11] * la))
+        euler = vec3(np.degrees(lam[8:11] * la))
     else:
         for k in ("lambda_units", "lambda_convention"):
             if k in data:

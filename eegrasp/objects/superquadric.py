@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.special import beta as _beta
 
 _TINY = 1e-300  # floor on |x|/a, |y|/a, |z|/a before taking logs (coordinate planes)
@@ -23,7 +24,7 @@ def spow(c: np.ndarray, e: float) -> np.ndarray:
     return np.sign(c) * np.abs(c) ** e
 
 
-def _frozen(a: object, shape: tuple[int, ...], name: str) -> np.ndarray:
+def _frozen(a: ArrayLike, shape: tuple[int, ...], name: str) -> np.ndarray:
     """Copy `a` to a read-only float array of the given shape (a frozen dataclass field)."""
     arr = np.array(a, dtype=float).reshape(shape) if np.size(a) == int(np.prod(shape)) else None
     if arr is None:

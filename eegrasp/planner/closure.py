@@ -210,7 +210,7 @@ def lp_closure_margin(W: np.ndarray) -> float:
     res = linprog(
         c, A_ub=A_ub, b_ub=np.ones(nd), A_eq=A_eq, b_eq=b_eq, bounds=[(0, None)] * nv, method="highs"
     )
-    if res.status != 0:
+    if res.status != 0 or res.x is None:
         return 0.0
     t = float(res.x[-1])
     return t if t > MARGIN_TOL else 0.0

@@ -63,7 +63,7 @@ def decompose(
         c=np.ones(2 * nv), A_eq=np.hstack([P, -P]), b_eq=q, bounds=bounds, method="highs",
         options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
     )
-    if res.status == 0:
+    if res.status == 0 and res.x is not None:
         eta = res.x[:nv] - res.x[nv:]
         eta = np.clip(eta, lo, hi)
         eta[np.abs(eta) < ETA_ZERO] = 0.0
@@ -96,7 +96,7 @@ def decompose_many(
         c=np.ones(2 * k * nv), A_eq=A, b_eq=np.concatenate([np.asarray(q, float) for q in qs]), bounds=bnds,
         method="highs", options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
     )
-    if res.status != 0:
+    if res.status != 0 or res.x is None:
         return [decompose(P, q, lo, hi, tol) for q, (lo, hi) in zip(qs, bounds, strict=True)]
     out = []
     for i, (q, (lo, hi)) in enumerate(zip(qs, bounds, strict=True)):

@@ -160,17 +160,16 @@ class _Problem:
 
     def combo_support(self, combos: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Support h(u) (n, d) of many combinations (n, nf) along directions dirs (d, 6)."""
-        h = None
-        for f, B in enumerate(self.blocks):
-            S = np.max(B @ dirs.T, axis=1)[combos[:, f]]
-            h = S if h is None else np.maximum(h, S)
+        h = np.max(self.blocks[0] @ dirs.T, axis=1)[combos[:, 0]]
+        for f in range(1, len(self.blocks)):
+            h = np.maximum(h, np.max(self.blocks[f] @ dirs.T, axis=1)[combos[:, f]])
         return h
 
     def nearness(self, combo: tuple[int, ...]) -> tuple[float, float]:
         """(hull distance, −span margin): smaller is nearer to force closure (cached)."""
         cl = self.closure(combo)
         _, d, s = self._cache[combo]
-        if d is None:
+        if d is None or s is None:
             W = self.wrenches(combo)
             d, x = nearest_point(W)
             self.last_point = x
@@ -426,14 +425,20 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     lam = cp.Variable((12, R), nonneg=True)
     cons = [*pick(z), t <= 10.0]
     for d in range(12):
-        k, s = d // 2, (1.0 if d % 2 == 0 else -1.0)
+        k, sign = d // 2, (1.0 if d % 2 == 0 else -1.0)
         target = np.zeros(6)
-        target[k] = s
+        target[k] = sign
         cons += [W.T @ lam[d] == target * t, cp.sum(lam[d]) <= 1, lam[d] <= E @ z]
     stage_b = cp.Problem(cp.Maximize(t), cons)
     solve(stage_b)
-    if stage_b.status in ("optimal", "optimal_inaccurate") and t.value is not None and t.value > MARGIN_TOL:
-        combo = decode(z.value)
+    zv = z.value
+    if (
+        stage_b.status in ("optimal", "optimal_inaccurate")
+        and t.value is not None
+        and t.value > MARGIN_TOL
+        and zv is not None
+    ):
+        combo = decode(zv)
         if prob.closure(combo).holds:
             return prob.result(combo, label())
     # stage A: eq. 14 proper, min ‖Σ λ w‖₁ over the simplex, big-M on λ ≤ z

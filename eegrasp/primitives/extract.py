@@ -483,12 +483,12 @@ def _stage_multi(ctx: ExtractContext) -> list[Primitive]:
         total = float(sum(d for _, d in P))
         groups.setdefault(tuple(T), []).append(_Cand(total, n, ctx.keep_cols(Q[n], cols), {"DepthSum": total}))
     prims = []
-    for T, cands in sorted(groups.items()):
-        chosen = _filtered(ctx, cands, T, descending=False)
+    for tips, cands in sorted(groups.items()):
+        chosen = _filtered(ctx, cands, tips, descending=False)
         if not chosen:
             continue
-        cols = np.unique(np.concatenate([ctx.fjoints[i] for i in T])).astype(int)
-        prims.append(_pinch(f"multiplePinchTight_{len(T)}", ctx, T, cols, chosen))
+        cols = np.unique(np.concatenate([ctx.fjoints[i] for i in tips])).astype(int)
+        prims.append(_pinch(f"multiplePinchTight_{len(tips)}", ctx, tips, cols, chosen))
     ctx.tick("MultiplePinchTight", 1, 1)
     return prims
 

@@ -156,10 +156,11 @@ def from_document(doc: Any, hand: Any, src: str = "<json>") -> PrimitiveSet:
             raise _err(src, f"{place}.primitive_type", f"{d['primitive_type']!r} does not match {action}")
         out.append(p)
     out.sort(key=sort_key)
-    run = doc.get("run") if isinstance(doc.get("run"), Mapping) else {}
-    empty = doc.get("empty_types") if isinstance(doc.get("empty_types"), list) else []
+    run = doc.get("run")
+    empty = doc.get("empty_types")
     return PrimitiveSet(actuators=hand_acts, available=tuple(out), fingers=tuple(f.name for f in hand.fingers),
-                        meta=dict(run), empty_types=tuple(empty))
+                        meta=dict(run) if isinstance(run, Mapping) else {},
+                        empty_types=tuple(empty) if isinstance(empty, list) else ())
 
 
 def load_primitives(path: str | os.PathLike[str], hand: Any) -> PrimitiveSet:

@@ -218,7 +218,7 @@ class RoseeLoader(yaml.SafeLoader):
 
 
 RoseeLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, RoseeLoader.construct_mapping  # type: ignore[arg-type]
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, RoseeLoader.construct_mapping
 )
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from eegrasp.errors import InputError
 from eegrasp.plan import parse_plan_document
+from eegrasp.vec import vec3
 
 GRAVITY = 9.81  # m/s²
 
@@ -86,7 +87,8 @@ def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
             f"plan status is {raw.get('status')!r} ({reason}): nothing to simulate",
             "simulate a plan with status 'ok'",
         )
-    hand = raw.get("hand") if isinstance(raw.get("hand"), dict) else {}
+    hand_doc = raw.get("hand")
+    hand = hand_doc if isinstance(hand_doc, dict) else {}
     motors = hand.get("motors")
     if not isinstance(motors, list) or not motors or not all(isinstance(m, str) for m in motors):
         raise InputError.at(path, "hand.motors", "expected the list of motor names", "regenerate the plan")
@@ -138,9 +140,9 @@ def read_plan(path: str | Path, text: str | None = None) -> SimPlan:
         profile=hand.get("profile") if isinstance(hand.get("profile"), str) else None,
         motors=tuple(motors),
         object_name=str(obj.get("name", "object")),
-        a=tuple(float(v) for v in a),
+        a=vec3(a),
         epsilon=(float(eps[0]), float(eps[1])),
-        position=tuple(float(v) for v in pos),
+        position=vec3(pos),
         rotation=R,
         mass=mass,
         wrench=wrench,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from eegrasp.sim.mjcf import MjcfModel
+from eegrasp.vec import vec3
 
 DISTURBANCE_AXES: tuple[tuple[str, tuple[float, float, float]], ...] = (
     ("+x", (1.0, 0.0, 0.0)),
@@ -169,7 +170,7 @@ def run_scenario(
     for k, (label, axis) in enumerate(DISTURBANCE_AXES):
         start = b_gravity + k * tl.disturbance
         ph = PhaseStats(f"disturb {label}", start, start + tl.disturbance)
-        ph.force = tuple(disturbance * v for v in axis)
+        ph.force = vec3(disturbance * v for v in axis)
         phases.append(ph)
     n_steps = round(tl.total / dt)
     planned_pos = d.xpos[obj].copy()

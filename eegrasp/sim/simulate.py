@@ -14,6 +14,7 @@ from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf, wit
 from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object_mass
 from eegrasp.sim.report import build_report
 from eegrasp.sim.scenario import Criteria, MotorRefs, Timeline, run_scenario
+from eegrasp.vec import vec3
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ def simulate_plan(
     g, g_source = gravity_vector(plan)
     settings = SimSettings(
         timestep=opt.timestep,
-        gravity=tuple(float(v) for v in g),
+        gravity=vec3(g),
         contact_solref=(max(0.004, 2 * opt.timestep), 1.0),
         coupling_solref=(max(0.004, 2 * opt.timestep), 1.0),
     )
@@ -94,7 +95,7 @@ def simulate_plan(
         a=plan.a,
         epsilon=plan.epsilon,
         position=plan.position,
-        rotation=tuple(tuple(float(v) for v in row) for row in plan.rotation),
+        rotation=tuple(vec3(row) for row in plan.rotation),
         mass=mass,
         friction=min((c.friction for c in plan.contacts), default=0.5),
     )

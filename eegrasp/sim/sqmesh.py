@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from eegrasp.objects.superquadric import spow as _spow
 
 
 def superquadric_mesh(
-    a: np.ndarray | list[float], epsilon: np.ndarray | list[float], n_eta: int = 24, n_omega: int = 48
+    a: Sequence[float] | np.ndarray, epsilon: Sequence[float] | np.ndarray, n_eta: int = 24, n_omega: int = 48
 ) -> tuple[np.ndarray, np.ndarray]:
     """Closed triangle mesh (vertices (V,3), faces (F,3), outward winding) of a superquadric.
 
@@ -55,6 +56,6 @@ def mesh_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(np.einsum("ij,ij->i", v0, np.cross(v1, v2)).sum() / 6.0)
 
 
-def superquadric_volume(a: np.ndarray | list[float], epsilon: np.ndarray | list[float]) -> float:
+def superquadric_volume(a: Sequence[float] | np.ndarray, epsilon: Sequence[float] | np.ndarray) -> float:
     """Closed-form volume of the solid with semi-axes `a` and exponents `epsilon` (`Superquadric.volume`)."""
     return Superquadric(a=np.asarray(a, dtype=float), eps=np.asarray(epsilon, dtype=float)).volume()
