@@ -36,3 +36,8 @@ SrdfOpt = Annotated[Path | None, typer.Option("--srdf", help="SRDF file (default
 NoCollisionOpt = Annotated[
     bool, typer.Option("--no-collision", help="Skip collision geometry (meshes are not loaded).")
 ]
+TrustXacroOpt = Annotated[
+    bool,
+    typer.Option("--trust-xacro", help="Run xacro unchanged, INCLUDING ANY PYTHON CODE in the file's expressions "
+                 "(default: a safe evaluator; see docs/security.md). Only for files you trust."),
+]

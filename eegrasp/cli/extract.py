@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import NoCollisionOpt, PackageOpt, SrdfOpt, parse_packages
+from eegrasp.cli.common import NoCollisionOpt, PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.errors import InputError
 
 
@@ -34,6 +34,7 @@ def extract(
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Find the hand's primitive grasping actions (ROSEE rules + seeded collision sampling)."""
     from eegrasp.primitives.cli_support import run_extract
@@ -44,7 +45,7 @@ def extract(
         raise InputError.at("--format rosee", None, "needs an output directory", "add -o DIR")
     run_extract(
         profile, fmt=fmt, output=output, srdf=srdf, packages=parse_packages(package),
-        collision=not no_collision, quiet=quiet,
+        collision=not no_collision, quiet=quiet, trust_xacro=trust_xacro,
         settings=dict(seed=seed, samples_tight=samples_tight, samples_loose=samples_loose,
                       samples_loose_distance=samples_loose_distance, samples_multi=samples_multi,
                       grid_points=grid_points, grid_max_dof=grid_max_dof, strict=not non_strict,

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.errors import InputError
 
 
@@ -61,6 +61,7 @@ def plan(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
+    trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Plan a grasp (pre-grasp + grasp phases) and print one eegrasp/plan@1 JSON document."""
     import hashlib
@@ -82,7 +83,7 @@ def plan(
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
     new_pose = parse_pose(pose) if pose is not None else None
     packages = parse_packages(package)
-    hand = load_hand(profile, srdf=srdf, packages=packages)
+    hand = load_hand(profile, srdf=srdf, packages=packages, trust_xacro=trust_xacro)
     check_hand(hand, settings, profile)
     spec = load_object(obj, new_pose)
     load = explicit if explicit is not None else spec.external_wrench()

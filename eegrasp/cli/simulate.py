@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, fail, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, fail, parse_packages
 from eegrasp.errors import EegraspError
 
 
@@ -29,6 +29,7 @@ def simulate(
     ] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
+    trust_xacro: TrustXacroOpt = False,
     timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo step size (s).")] = 0.002,
     disturbance: Annotated[
         float, typer.Option("--disturbance", help="Disturbance force as a fraction of the object's weight.")
@@ -59,7 +60,8 @@ def simulate(
 
     sim_plan = read_plan(plan)
     prof = resolve_profile(sim_plan, profile)
-    hand = load_hand(prof, srdf=srdf, packages=parse_packages(package), collision=True)
+    hand = load_hand(prof, srdf=srdf, packages=parse_packages(package), collision=True,
+                     trust_xacro=trust_xacro)
     opts = SimulateOptions(timestep=timestep, disturbance_fraction=disturbance,
                            max_displacement=max_displacement, max_rotation_deg=max_rotation, density=density)
     if json_only:
@@ -92,6 +94,7 @@ def model(
     mjcf: Annotated[Path, typer.Option("--mjcf", help="Write the MuJoCo model (MJCF XML) here.")],
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
+    trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Write the hand's generated MuJoCo model (open it in MuJoCo's viewer); print a JSON summary."""
     _require_mujoco()
@@ -100,7 +103,8 @@ def model(
     from eegrasp.sim.mjcf import build_mjcf, compile_model
     from eegrasp.sim.simulate import model_summary
 
-    hand = load_hand(profile, srdf=srdf, packages=parse_packages(package), collision=True)
+    hand = load_hand(profile, srdf=srdf, packages=parse_packages(package), collision=True,
+                     trust_xacro=trust_xacro)
     built = build_mjcf(hand)
     try:
         compiled = compile_model(built.xml)

@@ -86,8 +86,13 @@ def load_hand(
     packages: dict[str, Path] | None = None,
     collision: bool = True,
     xacro_args: dict[str, str] | None = None,
+    trust_xacro: bool = False,
 ) -> Hand:
-    """Load and validate a hand from a YAML profile, a URDF (+SRDF) or a xacro file."""
+    """Load and validate a hand from a YAML profile, a URDF (+SRDF) or a xacro file.
+
+    xacro expressions are evaluated by a safe, bounded evaluator unless `trust_xacro` (which runs
+    the file's Python, as ROS's xacro does).
+    """
     path = Path(path)
     packages = {k: Path(v) for k, v in (packages or {}).items()}
     kind = _kind(path)
@@ -118,7 +123,7 @@ def load_hand(
 
                 args = dict(kin.xacro_args)
                 args.update(xacro_args or {})
-                text = expand_xacro(ref, pk, args)
+                text = expand_xacro(ref, pk, args, trust=trust_xacro)
             else:
                 text = read_text(ref, "URDF")
             raw = _urdf_raw(text, ref, pk)
@@ -138,7 +143,7 @@ def load_hand(
     if kind == "xacro":
         from eegrasp.hand.xacro_io import expand_xacro
 
-        text = expand_xacro(path, packages, xacro_args)
+        text = expand_xacro(path, packages, xacro_args, trust=trust_xacro)
     else:
         text = read_text(path, "URDF")
     raw = _urdf_raw(text, path, packages)

@@ -48,7 +48,7 @@ class _Bar:
 
 
 def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None, packages: dict[str, Path],
-                collision: bool, quiet: bool, settings: dict[str, Any]) -> None:
+                collision: bool, quiet: bool, settings: dict[str, Any], trust_xacro: bool = False) -> None:
     """Run `eegrasp extract` end to end (see docs/extract.md)."""
     from eegrasp.hand import load_hand
     from eegrasp.primitives.extract import ExtractSettings, extract_primitives, validate_hand
@@ -62,7 +62,7 @@ def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None,
             _check_output_file(output)
         else:
             check_writable_dir(output)
-    hand = load_hand(profile, srdf=srdf, packages=packages, collision=collision)
+    hand = load_hand(profile, srdf=srdf, packages=packages, collision=collision, trust_xacro=trust_xacro)
     for w in hand.warnings:
         sys.stderr.write(f"eegrasp: warning: {w}\n")
     validate_hand(hand, s)
