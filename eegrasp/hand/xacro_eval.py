@@ -188,7 +188,7 @@ class _Evaluator:
                                                                    node.slice.step)]
             if not all(p is None or (isinstance(p, int) and not isinstance(p, bool)) for p in parts):
                 raise self.refuse("slices with a non-integer bound")
-            return base[slice(*parts)]  # type: ignore[index]
+            return base[slice(*parts)]
         return base[self.eval(node.slice)]
 
     def call(self, node: ast.Call) -> Any:
