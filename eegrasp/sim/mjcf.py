@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from eegrasp.sim.sqmesh import superquadric_mesh
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand, Joint, Shape
 
 #: default motor stiffness when the profile gives none (N·m/rad, or N/m for prismatic motors)
 DEFAULT_STIFFNESS = 1.0
@@ -236,18 +239,72 @@ def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
 
 
 # ----------------------------------------------------------------------------------- builder
-def build_mjcf(
-    hand: Any,
-    *,
-    stiffness: np.ndarray | list[float] | None = None,
-    obj: ObjectSpec | None = None,
-    finger_friction: dict[str, tuple[float, float]] | None = None,
-    settings: SimSettings | None = None,
-) -> MjcfModel:
-    """Generate the MJCF string for `hand` (and `obj`, if given) with the given motor stiffness."""
-    s = settings or SimSettings()
-    warnings: list[str] = []
+#: the tiny inertia of a body without collision geometry (MuJoCo needs a mass on every moving body)
+_MASSLESS = '<inertial pos="0 0 0" mass="0.001" diaginertia="1e-08 1e-08 1e-08"/>'
+
+
+@dataclass(frozen=True)
+class _Motors:
+    """The position servos: stiffness (na,), optional torque limits (na,), and what was assumed."""
+
+    stiffness: np.ndarray
+    torque_limit: np.ndarray | None
+    warnings: tuple[str, ...] = ()
+
+    def armature(self, i: int, s: SimSettings) -> tuple[float, float]:
+        """Rotor armature and damping that give motor `i` the settings' bandwidth and damping ratio."""
+        A = self.stiffness[i] / s.motor_bandwidth**2
+        return A, 2.0 * s.motor_damping_ratio * math.sqrt(self.stiffness[i] * A)
+
+
+@dataclass(frozen=True)
+class _Geom:
+    """One collision shape as MJCF: its type/size attributes (None: skipped), a mesh asset, a warning."""
+
+    attrs: str | None
+    asset: str | None = None
+    warning: str | None = None
+
+
+@dataclass(frozen=True)
+class _Fragment:
+    """Part of the document: <worldbody> lines, <asset> and <equality> lines, warnings, geoms made."""
+
+    lines: tuple[str, ...] = ()
+    assets: tuple[str, ...] = ()
+    equality: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    geoms: int = 0
+
+
+def _merge(*parts: _Fragment) -> _Fragment:
+    """The fragments one after the other."""
+    return _Fragment(
+        lines=tuple(x for p in parts for x in p.lines),
+        assets=tuple(x for p in parts for x in p.assets),
+        equality=tuple(x for p in parts for x in p.equality),
+        warnings=tuple(x for p in parts for x in p.warnings),
+        geoms=sum(p.geoms for p in parts),
+    )
+
+
+@dataclass(frozen=True)
+class _Tree:
+    """What every body of the hand needs: the hand, its joints by parent link, owners, friction, motors."""
+
+    hand: Hand
+    children: dict[str, list[Joint]]
+    body_of_link: dict[str, str]
+    owner: dict[str, str | None]
+    friction: dict[str | None, tuple[float, float]]
+    motors: _Motors
+    settings: SimSettings
+
+
+def _motors(hand: Hand, stiffness: np.ndarray | list[float] | None) -> _Motors:
+    """Motor stiffness as given, else the hand's data, else DEFAULT_STIFFNESS (with a warning)."""
     na = len(hand.actuators)
+    warnings: list[str] = []
     if stiffness is None:
         data_k = getattr(getattr(hand, "data", None), "stiffness", None)
         if data_k is None:
@@ -262,156 +319,165 @@ def build_mjcf(
     if K.shape != (na,) or np.any(K <= 0) or not np.all(np.isfinite(K)):
         raise ValueError(f"stiffness must be {na} positive numbers, got {K.tolist()}")
     torque_limit = getattr(getattr(hand, "data", None), "torque_limit", None)
+    return _Motors(K, torque_limit, tuple(warnings))
 
-    couplings = fit_couplings(hand)
-    owner = link_fingers(hand)
-    finger_by_name = {f.name: f for f in hand.fingers}
+
+def _friction_table(
+    hand: Hand, finger_friction: dict[str, tuple[float, float]] | None
+) -> dict[str | None, tuple[float, float]]:
+    """(sliding, torsional) friction per finger, overrides applied; key None: the palm (least sliding)."""
+    finger_names = {f.name for f in hand.fingers}
     friction: dict[str | None, tuple[float, float]] = {}
     for f in hand.fingers:
         mu = getattr(f, "friction", None)
         gamma = getattr(f, "torsion_friction", None)
         friction[f.name] = (float(mu) if mu is not None else DEFAULT_FRICTION, float(gamma or 0.0))
     for name, val in (finger_friction or {}).items():
-        if name in finger_by_name:
+        if name in finger_names:
             friction[name] = (float(val[0]), float(val[1]))
     palm_mu = min((v[0] for v in friction.values()), default=DEFAULT_FRICTION)
     friction[None] = (palm_mu, 0.0)
+    return friction
 
-    root_body = "palm" if hand.root == "world" else hand.root
-    body_of_link = {link: (root_body if link == hand.root else link) for link in hand.links}
-    children: dict[str, list[Any]] = {}
-    for j in hand.joints:
-        children.setdefault(j.parent, []).append(j)
 
-    assets: list[str] = []
+def _shape_geom(link: str, k: int, shape: Shape, s: SimSettings) -> _Geom:
+    """The geom type and size of one collision shape; a mesh becomes its convex hull, an asset."""
+    name = quoteattr(f"{link}/{k}")
+    size = np.asarray(getattr(shape, "size", ()) or (), dtype=float)
+    if shape.kind == "box":
+        return _Geom(f'type="box" size="{_vec(size / 2)}"')
+    if shape.kind == "cylinder":
+        return _Geom(f'type="cylinder" size="{_f(size[0])} {_f(size[1] / 2)}"')
+    if shape.kind == "sphere":
+        return _Geom(f'type="sphere" size="{_f(size[0])}"')
+    if shape.kind == "mesh":
+        assert shape.vertices is not None, "collision meshes are loaded for simulation"
+        hv = _hull_vertices(shape.vertices)
+        if hv is None:
+            return _Geom(None, warning=f"link {link!r}: collision mesh {k} is degenerate (flat); skipped")
+        asset = f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" vertex="{_vec(hv)}"/>'
+        return _Geom(f'type="mesh" mesh={name}', asset=asset)
+    return _Geom(None, warning=f"link {link!r}: unknown collision shape {shape.kind!r}; skipped")
+
+
+def _link_geoms(tree: _Tree, link: str, indent: str) -> _Fragment:
+    """The <geom> lines of one link's collision shapes, with its finger's friction and the hand's bits."""
+    mu, gamma = tree.friction[tree.owner.get(link)]
+    gamma = gamma if gamma > 0 else tree.settings.pad_torsion
+    common = (
+        f'contype="{HAND_CONTYPE}" conaffinity="{HAND_CONAFFINITY}" priority="1" '
+        f'condim="{4 if gamma > 0 else 3}" friction="{_f(mu)} {_f(gamma)} 0.0001"'
+    )
     lines: list[str] = []
-    geom_count = 0
-
-    def geoms_for(link: str, indent: str) -> list[str]:
-        nonlocal geom_count
-        out: list[str] = []
-        mu, gamma = friction[owner.get(link)]
-        gamma = gamma if gamma > 0 else s.pad_torsion
-        common = (
-            f'contype="{HAND_CONTYPE}" conaffinity="{HAND_CONAFFINITY}" priority="1" '
-            f'condim="{4 if gamma > 0 else 3}" friction="{_f(mu)} {_f(gamma)} 0.0001"'
-        )
-        for k, shape in enumerate(hand.collision.get(link, ())):
+    assets: list[str] = []
+    warnings: list[str] = []
+    for k, shape in enumerate(tree.hand.collision.get(link, ())):
+        g = _shape_geom(link, k, shape, tree.settings)
+        assets.extend([g.asset] if g.asset is not None else [])
+        warnings.extend([g.warning] if g.warning is not None else [])
+        if g.attrs is not None:
             name = quoteattr(f"{link}/{k}")
-            pose = _pose_attrs(shape.origin)
-            size = np.asarray(getattr(shape, "size", ()) or (), dtype=float)
-            if shape.kind == "box":
-                geom = f'type="box" size="{_vec(size / 2)}"'
-            elif shape.kind == "cylinder":
-                geom = f'type="cylinder" size="{_f(size[0])} {_f(size[1] / 2)}"'
-            elif shape.kind == "sphere":
-                geom = f'type="sphere" size="{_f(size[0])}"'
-            elif shape.kind == "mesh":
-                hv = _hull_vertices(shape.vertices)
-                if hv is None:
-                    warnings.append(f"link {link!r}: collision mesh {k} is degenerate (flat); skipped")
-                    continue
-                assets.append(
-                    f'    <mesh name={name} inertia="convex" maxhullvert="{s.maxhullvert}" vertex="{_vec(hv)}"/>'
-                )
-                geom = f'type="mesh" mesh={name}'
-            else:
-                warnings.append(f"link {link!r}: unknown collision shape {shape.kind!r}; skipped")
-                continue
-            geom_count += 1
-            out.append(f"{indent}<geom {_join(f'name={name}', geom, pose, common)}/>")
-        return out
+            lines.append(f"{indent}<geom {_join(f'name={name}', g.attrs, _pose_attrs(shape.origin), common)}/>")
+    return _Fragment(tuple(lines), tuple(assets), warnings=tuple(warnings), geoms=len(lines))
 
-    def motor_armature(i: int) -> tuple[float, float]:
-        A = K[i] / s.motor_bandwidth**2
-        return A, 2.0 * s.motor_damping_ratio * math.sqrt(K[i] * A)
 
-    def emit(joint: Any, indent: str) -> None:
-        link = joint.child
-        body = body_of_link[link]
-        battrs = _join(f"name={quoteattr(body)}", _pose_attrs(joint.origin), 'gravcomp="1"')
-        lines.append(f"{indent}<body {battrs}>")
-        inner = indent + "  "
-        if joint.type != "fixed":
-            jtype = "slide" if joint.type == "prismatic" else "hinge"
-            attrs = f'name={quoteattr(joint.name)} type="{jtype}" axis="{_vec(joint.axis)}"'
-            if joint.name in hand.actuator_index:
-                i = hand.actuator_index[joint.name]
-                A, _ = motor_armature(i)
-                if joint.type != "continuous":
-                    attrs += f' range="{_f(joint.lower)} {_f(joint.upper)}"'
-                attrs += f' armature="{_f(A)}"'
-            else:
-                attrs += f' armature="{_f(s.joint_armature)}" limited="false"'
-            lines.append(f"{inner}<joint {attrs}/>")
-        g = geoms_for(link, inner)
-        if not g:
-            lines.append(f'{inner}<inertial pos="0 0 0" mass="0.001" diaginertia="1e-08 1e-08 1e-08"/>')
-        lines.extend(g)
-        for cj in children.get(link, []):
-            emit(cj, inner)
-        lines.append(f"{indent}</body>")
+def _joint_line(tree: _Tree, joint: Joint) -> str | None:
+    """The <joint> of a moving joint (an actuated one with its range and rotor armature); None if fixed."""
+    if joint.type == "fixed":
+        return None
+    s = tree.settings
+    jtype = "slide" if joint.type == "prismatic" else "hinge"
+    attrs = f'name={quoteattr(joint.name)} type="{jtype}" axis="{_vec(joint.axis)}"'
+    if joint.name in tree.hand.actuator_index:
+        A, _ = tree.motors.armature(tree.hand.actuator_index[joint.name], s)
+        if joint.type != "continuous":
+            attrs += f' range="{_f(joint.lower)} {_f(joint.upper)}"'
+        attrs += f' armature="{_f(A)}"'
+    else:
+        attrs += f' armature="{_f(s.joint_armature)}" limited="false"'
+    return f"<joint {attrs}/>"
 
-    lines.append(f"    <body name={quoteattr(root_body)}>")
-    root_geoms = geoms_for(hand.root, "      ")
-    lines.extend(root_geoms)
-    if not root_geoms:
-        lines.append('      <inertial pos="0 0 0" mass="0.001" diaginertia="1e-08 1e-08 1e-08"/>')
-    for j in children.get(hand.root, []):
-        emit(j, "      ")
-    lines.append("    </body>")
-    if geom_count == 0:
-        warnings.append(f"hand {hand.name!r} has no collision geometry: nothing can touch the object")
 
-    equality: list[str] = []
+def _body(tree: _Tree, link: str, attrs: str, joint: str | None, indent: str) -> _Fragment:
+    """One <body>: its joint, its geoms (or a tiny inertia), then the bodies of its child links."""
+    inner = indent + "  "
+    geoms = _link_geoms(tree, link, inner)
+    head = [f"{indent}<body {attrs}>"]
+    if joint is not None:
+        head.append(f"{inner}{joint}")
+    if not geoms.lines:
+        head.append(f"{inner}{_MASSLESS}")
+    kids = [_child_body(tree, j, inner) for j in tree.children.get(link, [])]
+    return _merge(_Fragment(tuple(head)), geoms, *kids, _Fragment((f"{indent}</body>",)))
+
+
+def _child_body(tree: _Tree, joint: Joint, indent: str) -> _Fragment:
+    """The body a joint carries: posed at the joint origin, gravity-compensated like the real servos."""
+    name = quoteattr(tree.body_of_link[joint.child])
+    attrs = _join(f"name={name}", _pose_attrs(joint.origin), 'gravcomp="1"')
+    return _body(tree, joint.child, attrs, _joint_line(tree, joint), indent)
+
+
+def _coupling_lines(couplings: tuple[CouplingFit, ...], s: SimSettings) -> tuple[str, ...]:
+    """One polynomial joint equality per coupled (or rest-held) joint."""
+    out = []
     for c in couplings:
         attrs = f"joint1={quoteattr(c.joint)}"
         if c.source is not None:
             attrs += f" joint2={quoteattr(c.source)}"
-        equality.append(
+        out.append(
             f'    <joint name={quoteattr("couple/" + c.joint)} {attrs} polycoef="{_vec(c.coef)}" '
             f'solref="{_vec(s.coupling_solref)}"/>'
         )
+    return tuple(out)
 
-    actuators: list[str] = []
+
+def _actuator_lines(hand: Hand, motors: _Motors, s: SimSettings) -> tuple[str, ...]:
+    """One position servo per motor: stiffness, damping, control range and torque limit."""
+    out = []
     for i, name in enumerate(hand.actuators):
-        _, kv = motor_armature(i)
+        _, kv = motors.armature(i, s)
         attrs = (
-            f'name={quoteattr(name)} joint={quoteattr(name)} kp="{_f(K[i])}" kv="{_f(kv)}" '
+            f'name={quoteattr(name)} joint={quoteattr(name)} kp="{_f(motors.stiffness[i])}" kv="{_f(kv)}" '
             f'ctrlrange="{_f(hand.actuator_lower[i])} {_f(hand.actuator_upper[i])}"'
         )
-        if torque_limit is not None and np.isfinite(torque_limit[i]) and torque_limit[i] > 0:
-            attrs += f' forcerange="{_f(-torque_limit[i])} {_f(torque_limit[i])}"'
-        actuators.append(f"    <position {attrs}/>")
+        tl = motors.torque_limit
+        if tl is not None and np.isfinite(tl[i]) and tl[i] > 0:
+            attrs += f' forcerange="{_f(-tl[i])} {_f(tl[i])}"'
+        out.append(f"    <position {attrs}/>")
+    return tuple(out)
 
-    object_body = None
-    if obj is not None:
-        object_body = "object"
-        if max(obj.epsilon) > 2.0:
-            warnings.append(
-                f"object {obj.name!r}: epsilon {list(obj.epsilon)} > 2 is not convex; MuJoCo collides its convex hull"
-            )
-        V, F = superquadric_mesh(obj.a, obj.epsilon, s.mesh_rings, 2 * s.mesh_rings)
-        faces = " ".join(str(int(i)) for i in F.ravel())
-        assets.append(f'    <mesh name="object" inertia="convex" vertex="{_vec(V)}" face="{faces}"/>')
-        R = np.asarray(obj.rotation, dtype=float)
-        T = np.eye(4)
-        T[:3, :3] = R
-        T[:3, 3] = obj.position
-        oattrs = _join('name="object"', _pose_attrs(T))
-        lines.append(f"    <body {oattrs}>")
-        lines.append('      <freejoint name="object"/>')
-        lines.append(
-            f'      <geom name="object" type="mesh" mesh="object" mass="{_f(obj.mass)}" '
-            f'contype="{OBJECT_CONTYPE}" conaffinity="{OBJECT_CONAFFINITY}" condim="3" '
-            f'friction="{_f(obj.friction)} 0 0.0001" rgba="0.85 0.45 0.2 1"/>'
+
+def _object_fragment(obj: ObjectSpec, s: SimSettings) -> _Fragment:
+    """The free object body with its superquadric mesh, and its weld when it starts held."""
+    warnings = []
+    if max(obj.epsilon) > 2.0:
+        warnings.append(
+            f"object {obj.name!r}: epsilon {list(obj.epsilon)} > 2 is not convex; MuJoCo collides its convex hull"
         )
-        lines.append("    </body>")
-        if obj.hold:
-            equality.append(f'    <weld name="hold" body1="object" solref="{_vec(s.coupling_solref)}"/>')
+    V, F = superquadric_mesh(obj.a, obj.epsilon, s.mesh_rings, 2 * s.mesh_rings)
+    faces = " ".join(str(int(i)) for i in F.ravel())
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(obj.rotation, dtype=float)
+    T[:3, 3] = obj.position
+    oattrs = _join('name="object"', _pose_attrs(T))
+    lines = (
+        f"    <body {oattrs}>",
+        '      <freejoint name="object"/>',
+        f'      <geom name="object" type="mesh" mesh="object" mass="{_f(obj.mass)}" '
+        f'contype="{OBJECT_CONTYPE}" conaffinity="{OBJECT_CONAFFINITY}" condim="3" '
+        f'friction="{_f(obj.friction)} 0 0.0001" rgba="0.85 0.45 0.2 1"/>',
+        "    </body>",
+    )
+    weld = (f'    <weld name="hold" body1="object" solref="{_vec(s.coupling_solref)}"/>',) if obj.hold else ()
+    asset = f'    <mesh name="object" inertia="convex" vertex="{_vec(V)}" face="{faces}"/>'
+    return _Fragment(lines, (asset,), weld, tuple(warnings))
 
+
+def _document(name: str, s: SimSettings, world: _Fragment, actuators: tuple[str, ...]) -> str:
+    """The whole <mujoco> document: compiler, options, defaults, assets, world, equalities, servos."""
     xml = [
-        f"<mujoco model={quoteattr('eegrasp_' + hand.name)}>",
+        f"<mujoco model={quoteattr('eegrasp_' + name)}>",
         "  <!-- generated by eegrasp (eegrasp model / eegrasp simulate); palm frame = world frame -->",
         '  <compiler angle="radian" autolimits="true" inertiafromgeom="auto"/>',
         f'  <option timestep="{_f(s.timestep)}" integrator="{s.integrator}" cone="{s.cone}" '
@@ -421,29 +487,57 @@ def build_mjcf(
         f'solimp="{_vec(s.contact_solimp)}" rgba="0.7 0.7 0.75 1"/>',
         "  </default>",
     ]
-    if assets:
-        xml += ["  <asset>", *assets, "  </asset>"]
+    if world.assets:
+        xml += ["  <asset>", *world.assets, "  </asset>"]
     xml += [
         "  <worldbody>",
         '    <light name="top" pos="0 0 1" dir="0 0 -1" directional="true"/>',
-        *lines,
+        *world.lines,
         "  </worldbody>",
     ]
-    if equality:
-        xml += ["  <equality>", *equality, "  </equality>"]
+    if world.equality:
+        xml += ["  <equality>", *world.equality, "  </equality>"]
     if actuators:
         xml += ["  <actuator>", *actuators, "  </actuator>"]
     xml.append("</mujoco>")
+    return "\n".join(xml) + "\n"
+
+
+def build_mjcf(
+    hand: Any,
+    *,
+    stiffness: np.ndarray | list[float] | None = None,
+    obj: ObjectSpec | None = None,
+    finger_friction: dict[str, tuple[float, float]] | None = None,
+    settings: SimSettings | None = None,
+) -> MjcfModel:
+    """Generate the MJCF string for `hand` (and `obj`, if given) with the given motor stiffness."""
+    s = settings or SimSettings()
+    motors = _motors(hand, stiffness)
+    couplings = fit_couplings(hand)
+    owner = link_fingers(hand)
+    root_body = "palm" if hand.root == "world" else hand.root
+    body_of_link = {link: (root_body if link == hand.root else link) for link in hand.links}
+    children: dict[str, list[Joint]] = {}
+    for j in hand.joints:
+        children.setdefault(j.parent, []).append(j)
+    tree = _Tree(hand, children, body_of_link, owner, _friction_table(hand, finger_friction), motors, s)
+    bodies = _body(tree, hand.root, f"name={quoteattr(root_body)}", None, "    ")
+    bare = (f"hand {hand.name!r} has no collision geometry: nothing can touch the object",) if not bodies.geoms else ()
+    parts = [bodies, _Fragment(equality=_coupling_lines(couplings, s), warnings=bare)]
+    if obj is not None:
+        parts.append(_object_fragment(obj, s))
+    world = _merge(*parts)
     return MjcfModel(
-        xml="\n".join(xml) + "\n",
+        xml=_document(hand.name, s, world, _actuator_lines(hand, motors, s)),
         hand=hand.name,
         actuators=tuple(hand.actuators),
-        stiffness=tuple(float(k) for k in K),
+        stiffness=tuple(float(k) for k in motors.stiffness),
         couplings=couplings,
         link_finger=owner,
         body_of_link=body_of_link,
-        object_body=object_body,
-        warnings=tuple(warnings),
+        object_body="object" if obj is not None else None,
+        warnings=motors.warnings + world.warnings,
     )
 
 
