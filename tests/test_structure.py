@@ -24,3 +24,73 @@ def test_help_lists_every_command() -> None:
     listed = out.stdout.split("Commands:")[1].split()
     for cmd in ("check", "extract", "plan", "send", "emulate", "simulate", "model"):
         assert cmd in listed, cmd
+
+
+# ------------------------------------------------------------------ function length (issue #9 point 4)
+MAX_FUNCTION_LINES = 80
+
+#: Functions allowed over the limit, as "module path:qualified name" → why. Straight-line translations
+#: (one statement per field of a format, nothing to name) belong here for good; the others are being
+#: split by the helper that owns the file and must leave this list when they are (a stale entry fails).
+LONG_FUNCTION_ALLOWED: dict[str, str] = {
+    # owned by other work in progress (issue #9 points 1, 2, 5 and #11); remove when split
+    "eegrasp/sim/report.py:build_report": "contact (#11) splits it",
+    "eegrasp/driver/plan_input.py:validate_plan": "core (#9 point 1: one typed Plan) replaces it",
+    "eegrasp/objects/io.py:load_object": "inputs (#9 point 5) splits it",
+    "eegrasp/planner/pipeline.py:_plan": "core (#9 point 4 for pipeline.py) splits it",
+    "eegrasp/sim/plan_input.py:read_plan": "core (#9 point 1: one typed Plan) replaces it",
+    "eegrasp/driver/session.py:Session._stream": "core (#9 point 7: session.py split) splits it",
+    # quality (#9 point 4): being split, one module at a time
+    "eegrasp/sim/scenario.py:run_scenario": "quality splits it",
+    "eegrasp/hand/build.py:assemble": "quality splits it",
+    "eegrasp/sim/simulate.py:simulate_plan": "quality splits it",
+    "eegrasp/hand/urdf.py:srdf_fingers": "quality splits it",
+    "eegrasp/hand/urdf.py:urdf_to_raw": "quality splits it",
+    "eegrasp/planner/select.py:_milp": "quality splits it",
+    "eegrasp/driver/emulator.py:EmulatorConfig.from_cli": "quality splits it",
+    "eegrasp/driver/device.py:Device.tick": "quality splits it",
+}
+
+
+def _function_lengths() -> dict[str, int]:
+    """Lines of every function and method in eegrasp/ (first decorator to last line), by qualified name."""
+    import ast
+
+    out: dict[str, int] = {}
+
+    def visit(node: ast.AST, prefix: str, path: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                name = f"{prefix}{child.name}"
+                if not isinstance(child, ast.ClassDef):
+                    first = min([child.lineno, *(d.lineno for d in child.decorator_list)])
+                    out[f"{path}:{name}"] = (child.end_lineno or child.lineno) - first + 1
+                visit(child, name + ".", path)
+            else:
+                visit(child, prefix, path)
+
+    for file in sorted((REPO / "eegrasp").rglob("*.py")):
+        rel = file.relative_to(REPO).as_posix()
+        visit(ast.parse(file.read_text(encoding="utf-8"), filename=rel), "", rel)
+    return out
+
+
+def test_function_length_counter_counts_lines() -> None:
+    """The counter itself: a known function's length equals its line span in the source."""
+    lengths = _function_lengths()
+    src = (REPO / "eegrasp" / "vec.py").read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(src) if line.startswith("def vec3("))
+    end = max(i for i, line in enumerate(src) if line.startswith("    return"))
+    assert lengths["eegrasp/vec.py:vec3"] == end - start + 1
+
+
+def test_no_function_over_80_lines() -> None:
+    """Every function in eegrasp/ fits one screen (≤ 80 lines) unless it is on the named allow-list."""
+    lengths = _function_lengths()
+    too_long = {k: n for k, n in lengths.items() if n > MAX_FUNCTION_LINES and k not in LONG_FUNCTION_ALLOWED}
+    assert not too_long, (
+        f"functions over {MAX_FUNCTION_LINES} lines: {too_long}; split them into named steps "
+        "(or, for a straight-line translation, add it to LONG_FUNCTION_ALLOWED with the reason)"
+    )
+    stale = sorted(k for k in LONG_FUNCTION_ALLOWED if lengths.get(k, 0) <= MAX_FUNCTION_LINES)
+    assert not stale, f"remove from LONG_FUNCTION_ALLOWED (now ≤ {MAX_FUNCTION_LINES} lines or gone): {stale}"
