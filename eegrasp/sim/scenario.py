@@ -12,6 +12,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -109,6 +110,223 @@ def _rot_angle_deg(q0: np.ndarray, q1: np.ndarray) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, d)))
 
 
+@dataclass(frozen=True)
+class _Ids:
+    """What the scenario reads in the compiled model: object body, geom and weld, motor qpos, body owners."""
+
+    obj: int
+    obj_geom: int
+    hold: int  # the weld equality, −1 if the object starts free
+    act_qadr: tuple[int, ...]  # qpos address of each motor joint, actuator order
+    body_finger: dict[int, str]  # body id → finger (or "palm")
+    body_link: dict[int, str]  # body id → link name
+
+
+@dataclass(frozen=True)
+class _Bounds:
+    """Phase boundaries in seconds: end of approach, of close, release time, end of the gravity phase."""
+
+    approach: float
+    close: float
+    release: float
+    gravity: float
+
+    @classmethod
+    def of(cls, tl: Timeline) -> _Bounds:
+        """The boundaries of a timeline."""
+        close = tl.approach + tl.close
+        release = close + tl.settle
+        return cls(tl.approach, close, release, release + tl.gravity)
+
+
+@dataclass
+class _Release:
+    """The object's pose at release (the reference of every later phase) and the state then."""
+
+    planned_pos: np.ndarray
+    pos: np.ndarray
+    quat: np.ndarray
+    motors: np.ndarray
+    qpos: np.ndarray
+    error: float = 0.0  # m, pose at release vs planned pose
+    done: bool = False
+
+
+@dataclass
+class _Window:
+    """Running sums over the force window (the end of the gravity phase): contact forces and torques."""
+
+    tau_sum: np.ndarray
+    f_sum: dict[str, np.ndarray] = field(default_factory=dict)
+    p_sum: dict[str, np.ndarray] = field(default_factory=dict)  # Σ normal force · contact position
+    w_sum: dict[str, float] = field(default_factory=dict)
+    links_seen: dict[str, set[str]] = field(default_factory=dict)
+    n: int = 0
+
+
+@dataclass(frozen=True)
+class _Run:
+    """The outcome of stepping the scenario: steps taken, their wall time, the release and the window."""
+
+    steps: int
+    wall: float
+    release: _Release
+    window: _Window
+
+
+def _ids(m: Any, model: MjcfModel) -> _Ids:
+    """Look up the object, its weld, the motor joints and which finger owns each body."""
+    import mujoco
+
+    assert model.object_body is not None
+    body_finger: dict[int, str] = {}
+    body_link: dict[int, str] = {}
+    for link, body in model.body_of_link.items():
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+        if bid >= 0:
+            body_finger[bid] = model.link_finger.get(link) or "palm"
+            body_link[bid] = link
+    return _Ids(
+        obj=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, model.object_body),
+        obj_geom=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object"),
+        hold=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "hold"),
+        act_qadr=tuple(int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators),
+        body_finger=body_finger,
+        body_link=body_link,
+    )
+
+
+def _start_open(m: Any, d: Any, model: MjcfModel, refs: MotorRefs, ids: _Ids) -> None:
+    """A consistent start: motors open, coupled joints on their polynomials, references open."""
+    import mujoco
+
+    for i, adr in enumerate(ids.act_qadr):
+        d.qpos[adr] = refs.open[i]
+    for c in model.couplings:
+        jadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c.joint)])
+        x = 0.0
+        if c.source is not None:
+            x = float(d.qpos[int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c.source)])])
+        d.qpos[jadr] = float(np.polynomial.polynomial.polyval(x, np.asarray(c.coef)))
+    d.ctrl[:] = refs.open
+    mujoco.mj_forward(m, d)
+
+
+def _phases(b: _Bounds, tl: Timeline, disturbance: float) -> list[PhaseStats]:
+    """The scenario's phases in time order, each disturbance phase with its force."""
+    phases = [
+        PhaseStats("approach", 0.0, b.approach),
+        PhaseStats("close", b.approach, b.close),
+        PhaseStats("settle", b.close, b.release),
+        PhaseStats("gravity", b.release, b.gravity),
+    ]
+    for k, (label, axis) in enumerate(DISTURBANCE_AXES):
+        start = b.gravity + k * tl.disturbance
+        ph = PhaseStats(f"disturb {label}", start, start + tl.disturbance)
+        ph.force = vec3(disturbance * v for v in axis)
+        phases.append(ph)
+    return phases
+
+
+def _ctrl_at(t: float, tl: Timeline, b: _Bounds, refs: MotorRefs) -> np.ndarray:
+    """Motor references at time t: smooth ramps open → pre-grasp → final, then final."""
+    if t < b.approach:
+        u = _smooth(t / tl.approach) if tl.approach > 0 else 1.0
+        return refs.open + u * (refs.pregrasp - refs.open)
+    if t < b.close:
+        u = _smooth((t - b.approach) / tl.close) if tl.close > 0 else 1.0
+        return refs.pregrasp + u * (refs.final - refs.pregrasp)
+    return refs.final
+
+
+def _release(d: Any, ids: _Ids, rel: _Release) -> None:
+    """Free the object (drop the weld) and record the pose and state it has now."""
+    rel.done = True
+    if ids.hold >= 0:
+        d.eq_active[ids.hold] = 0
+    rel.pos, rel.quat = d.xpos[ids.obj].copy(), d.xquat[ids.obj].copy()
+    rel.error = float(np.linalg.norm(rel.pos - rel.planned_pos))
+    rel.motors = np.array([d.qpos[a] for a in ids.act_qadr])
+    rel.qpos = d.qpos.copy()
+
+
+def _track(ph: PhaseStats, d: Any, ids: _Ids, rel: _Release) -> None:
+    """Update the phase's motion of the object relative to its pose at release."""
+    disp = float(np.linalg.norm(d.xpos[ids.obj] - rel.pos))
+    rot = _rot_angle_deg(rel.quat, d.xquat[ids.obj])
+    ph.max_displacement = max(ph.max_displacement, disp)
+    ph.max_rotation_deg = max(ph.max_rotation_deg, rot)
+    ph.end_displacement, ph.end_rotation_deg = disp, rot
+
+
+def _accumulate(w: _Window, m: Any, d: Any, ids: _Ids, f6: np.ndarray) -> None:
+    """Add this step's actuator forces and the object's contact forces (per finger) to the window."""
+    import mujoco
+
+    w.n += 1
+    w.tau_sum += d.actuator_force
+    for ci in range(d.ncon):
+        con = d.contact[ci]
+        if con.efc_address < 0 or ids.obj_geom not in (con.geom1, con.geom2):
+            continue
+        other = con.geom2 if con.geom1 == ids.obj_geom else con.geom1
+        bid = int(m.geom_bodyid[other])
+        mujoco.mj_contactForce(m, d, ci, f6)
+        f_world = con.frame.reshape(3, 3).T @ f6[:3]  # force of geom1 on geom2
+        on_obj = f_world if con.geom2 == ids.obj_geom else -f_world
+        who = ids.body_finger.get(bid, "palm")
+        w.f_sum[who] = w.f_sum.get(who, np.zeros(3)) + on_obj
+        fn = abs(float(f6[0]))
+        w.p_sum[who] = w.p_sum.get(who, np.zeros(3)) + fn * con.pos
+        w.w_sum[who] = w.w_sum.get(who, 0.0) + fn
+        w.links_seen.setdefault(who, set()).add(ids.body_link.get(bid, str(bid)))
+
+
+def _step_through(
+    m: Any,
+    d: Any,
+    ids: _Ids,
+    refs: MotorRefs,
+    tl: Timeline,
+    phases: list[PhaseStats],
+    progress: Callable[[float], None] | None,
+) -> _Run:
+    """Step the whole timeline: references, release, disturbance forces, phase motion, force window."""
+    import mujoco
+
+    b = _Bounds.of(tl)
+    n_steps = round(tl.total / float(m.opt.timestep))
+    dt = float(m.opt.timestep)
+    start_pos = d.xpos[ids.obj].copy()
+    rel = _Release(start_pos, start_pos.copy(), d.xquat[ids.obj].copy(), np.zeros(len(ids.act_qadr)), d.qpos.copy())
+    window = _Window(np.zeros(len(ids.act_qadr)))
+    window_start = b.gravity - min(0.1, tl.gravity / 2)
+    f6 = np.zeros(6)
+    pi = 0
+    report_every = max(1, n_steps // 100)
+    t_loop = time.perf_counter()
+    for step in range(n_steps):
+        t = step * dt
+        while pi < len(phases) - 1 and t >= phases[pi].end - 1e-12:
+            pi += 1
+        ph = phases[pi]
+        d.ctrl[:] = _ctrl_at(t, tl, b, refs)
+        if not rel.done and t >= b.release - 1e-12:
+            _release(d, ids, rel)
+        d.xfrc_applied[ids.obj, :3] = ph.force if ph.force is not None else 0.0
+        mujoco.mj_step(m, d)
+        if rel.done:
+            _track(ph, d, ids, rel)
+        if window_start <= t < b.gravity:
+            _accumulate(window, m, d, ids, f6)
+        if progress is not None and step % report_every == 0:
+            progress(step / n_steps)
+    wall = time.perf_counter() - t_loop
+    if progress is not None:
+        progress(1.0)
+    return _Run(n_steps, wall, rel, window)
+
+
 def run_scenario(
     model: MjcfModel,
     refs: MotorRefs,
@@ -129,139 +347,30 @@ def run_scenario(
     compile_time = time.perf_counter() - t0
     if model.object_body is None:
         raise ValueError("the scenario needs a model built with an object")
-    obj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, model.object_body)
-    obj_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "object")
-    hold = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "hold")
-    act_qadr = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, a)]) for a in model.actuators]
-
-    # consistent start: motors open, coupled joints on their polynomials
-    for i, adr in enumerate(act_qadr):
-        d.qpos[adr] = refs.open[i]
-    for c in model.couplings:
-        jadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c.joint)])
-        x = 0.0
-        if c.source is not None:
-            x = float(d.qpos[int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, c.source)])])
-        d.qpos[jadr] = float(np.polynomial.polynomial.polyval(x, np.asarray(c.coef)))
-    d.ctrl[:] = refs.open
-    mujoco.mj_forward(m, d)
-
-    body_finger: dict[int, str] = {}
-    body_link: dict[int, str] = {}
-    for link, body in model.body_of_link.items():
-        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
-        if bid >= 0:
-            body_finger[bid] = model.link_finger.get(link) or "palm"
-            body_link[bid] = link
-
-    dt = float(m.opt.timestep)
-    mass = float(m.body_subtreemass[obj])
-    gravity_force = mass * np.asarray(m.opt.gravity, dtype=float)
-    b_approach = tl.approach
-    b_close = b_approach + tl.close
-    b_release = b_close + tl.settle
-    b_gravity = b_release + tl.gravity
-    phases = [
-        PhaseStats("approach", 0.0, b_approach),
-        PhaseStats("close", b_approach, b_close),
-        PhaseStats("settle", b_close, b_release),
-        PhaseStats("gravity", b_release, b_gravity),
-    ]
-    for k, (label, axis) in enumerate(DISTURBANCE_AXES):
-        start = b_gravity + k * tl.disturbance
-        ph = PhaseStats(f"disturb {label}", start, start + tl.disturbance)
-        ph.force = vec3(disturbance * v for v in axis)
-        phases.append(ph)
-    n_steps = round(tl.total / dt)
-    planned_pos = d.xpos[obj].copy()
-    ref_pos, ref_quat = d.xpos[obj].copy(), d.xquat[obj].copy()
-    released = False
-    release_err = 0.0
-    window_start = b_gravity - min(0.1, tl.gravity / 2)
-    f_sum: dict[str, np.ndarray] = {}
-    p_sum: dict[str, np.ndarray] = {}  # Σ normal force · contact position
-    w_sum: dict[str, float] = {}
-    links_seen: dict[str, set[str]] = {}
-    tau_sum = np.zeros(len(model.actuators))
-    n_window = 0
-    motor_at_release = np.zeros(len(model.actuators))
-    qpos_at_release = d.qpos.copy()
-    f6 = np.zeros(6)
-    pi = 0
-    report_every = max(1, n_steps // 100)
-
-    t_loop = time.perf_counter()
-    for step in range(n_steps):
-        t = step * dt
-        while pi < len(phases) - 1 and t >= phases[pi].end - 1e-12:
-            pi += 1
-        ph = phases[pi]
-        if t < b_approach:
-            u = _smooth(t / tl.approach) if tl.approach > 0 else 1.0
-            d.ctrl[:] = refs.open + u * (refs.pregrasp - refs.open)
-        elif t < b_close:
-            u = _smooth((t - b_approach) / tl.close) if tl.close > 0 else 1.0
-            d.ctrl[:] = refs.pregrasp + u * (refs.final - refs.pregrasp)
-        else:
-            d.ctrl[:] = refs.final
-        if not released and t >= b_release - 1e-12:
-            released = True
-            if hold >= 0:
-                d.eq_active[hold] = 0
-            ref_pos, ref_quat = d.xpos[obj].copy(), d.xquat[obj].copy()
-            release_err = float(np.linalg.norm(ref_pos - planned_pos))
-            motor_at_release = np.array([d.qpos[a] for a in act_qadr])
-            qpos_at_release = d.qpos.copy()
-        d.xfrc_applied[obj, :3] = ph.force if ph.force is not None else 0.0
-        mujoco.mj_step(m, d)
-
-        if released:
-            disp = float(np.linalg.norm(d.xpos[obj] - ref_pos))
-            rot = _rot_angle_deg(ref_quat, d.xquat[obj])
-            ph.max_displacement = max(ph.max_displacement, disp)
-            ph.max_rotation_deg = max(ph.max_rotation_deg, rot)
-            ph.end_displacement, ph.end_rotation_deg = disp, rot
-        if window_start <= t < b_gravity:
-            n_window += 1
-            tau_sum += d.actuator_force
-            for ci in range(d.ncon):
-                con = d.contact[ci]
-                if con.efc_address < 0 or obj_geom not in (con.geom1, con.geom2):
-                    continue
-                other = con.geom2 if con.geom1 == obj_geom else con.geom1
-                bid = int(m.geom_bodyid[other])
-                mujoco.mj_contactForce(m, d, ci, f6)
-                f_world = con.frame.reshape(3, 3).T @ f6[:3]  # force of geom1 on geom2
-                on_obj = f_world if con.geom2 == obj_geom else -f_world
-                who = body_finger.get(bid, "palm")
-                f_sum[who] = f_sum.get(who, np.zeros(3)) + on_obj
-                fn = abs(float(f6[0]))
-                p_sum[who] = p_sum.get(who, np.zeros(3)) + fn * con.pos
-                w_sum[who] = w_sum.get(who, 0.0) + fn
-                links_seen.setdefault(who, set()).add(body_link.get(bid, str(bid)))
-        if progress is not None and step % report_every == 0:
-            progress(step / n_steps)
-    wall = time.perf_counter() - t_loop
-    if progress is not None:
-        progress(1.0)
-
-    after = [p for p in phases if p.start >= b_release - 1e-12]
+    ids = _ids(m, model)
+    _start_open(m, d, model, refs, ids)
+    gravity_force = float(m.body_subtreemass[ids.obj]) * np.asarray(m.opt.gravity, dtype=float)
+    b = _Bounds.of(tl)
+    phases = _phases(b, tl, disturbance)
+    run = _step_through(m, d, ids, refs, tl, phases, progress)
+    w = run.window
+    after = [p for p in phases if p.start >= b.release - 1e-12]
     ok = [p.max_displacement <= crit.max_displacement and p.max_rotation_deg <= crit.max_rotation_deg for p in after]
     return ScenarioResult(
         phases=phases,
         held=all(ok),
         held_gravity=ok[0],
-        release_pose_error=release_err,
-        contact_forces={k: v / max(n_window, 1) for k, v in sorted(f_sum.items())},
-        contact_links={k: sorted(v) for k, v in sorted(links_seen.items())},
-        contact_points={k: p_sum[k] / w_sum[k] for k in sorted(p_sum) if w_sum[k] > 0},
-        motor_positions=motor_at_release,
-        motor_torques=tau_sum / max(n_window, 1),
-        steps=n_steps,
-        timestep=dt,
-        wall_time=wall,
+        release_pose_error=run.release.error,
+        contact_forces={k: v / max(w.n, 1) for k, v in sorted(w.f_sum.items())},
+        contact_links={k: sorted(v) for k, v in sorted(w.links_seen.items())},
+        contact_points={k: w.p_sum[k] / w.w_sum[k] for k in sorted(w.p_sum) if w.w_sum[k] > 0},
+        motor_positions=run.release.motors,
+        motor_torques=w.tau_sum / max(w.n, 1),
+        steps=run.steps,
+        timestep=float(m.opt.timestep),
+        wall_time=run.wall,
         compile_time=compile_time,
         gravity_force=gravity_force,
-        qpos_at_release=qpos_at_release,
+        qpos_at_release=run.release.qpos,
         ctrl_final=np.asarray(refs.final, dtype=float).copy(),
     )
