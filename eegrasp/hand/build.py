@@ -19,13 +19,14 @@ import numpy as np
 from eegrasp.errors import InputError
 from eegrasp.hand.expr import Expression, ExpressionError
 from eegrasp.hand.files import resolve_uri
-from eegrasp.hand.geometry import mesh_shape, primitive_shape
+from eegrasp.hand.geometry import capsule_shape, ellipsoid_shape, mesh_shape, primitive_shape
 from eegrasp.hand.model import JOINT_TYPES, Finger, Hand, HandData, Joint, Mimic, Shape, make_transform
 
 
 @dataclass
 class RawShape:
-    """A collision element as read: kind box|cylinder|sphere|mesh, origin, size or mesh URI."""
+    """A collision element as read: kind box|cylinder|sphere|capsule|ellipsoid|mesh, origin, size
+    (capsule: radius, length along z; ellipsoid: semi-axes) or mesh URI."""
 
     kind: str
     place: str
@@ -315,11 +316,21 @@ def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, 
                     shapes.append(Shape(kind="mesh", origin=origin, source=str(path), scale=s.scale))
             elif s.kind in ("box", "cylinder", "sphere"):
                 shapes.append(primitive_shape(s.kind, origin, s.size, raw.file, s.place))
+            elif s.kind == "capsule":
+                shapes.append(capsule_shape(origin, s.size[0], s.size[1], raw.file, s.place))
+            elif s.kind == "ellipsoid":
+                shapes.append(ellipsoid_shape(origin, s.size, raw.file, s.place))  # type: ignore[arg-type]
             else:
                 raise InputError.at(raw.file, s.place, f"unknown collision geometry {s.kind!r}",
                                     "use box, cylinder, sphere or mesh")
         out[link.name] = tuple(shapes)
     return out
+
+
+def validate_tree(raw: RawModel) -> None:
+    """Check the tree (one root, no cycles), every joint and the mimic couplings, as `assemble` does."""
+    _, raw_joints = _build_joints(raw, [])
+    _check_mimics([_make_joint(j, raw.file) for j in raw_joints], {j.name: j for j in raw_joints}, raw.file)
 
 
 def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand:

@@ -1,4 +1,5 @@
-"""Collision geometry: primitive solids and meshes (STL, DAE, OBJ via trimesh) with URDF scale.
+"""Collision geometry: primitive solids and meshes (STL, OBJ read with numpy; DAE, GLB via trimesh)
+with URDF scale; capsules and ellipsoids become closed triangle meshes.
 
 Meshes are loaded once per file; URDF `scale` is applied to the vertices, and a scale with an
 odd number of negative factors mirrors the mesh, so the face winding is flipped to keep the
@@ -15,6 +16,8 @@ import numpy as np
 from eegrasp.errors import InputError
 from eegrasp.hand.model import Shape
 
+MAX_MESH_BYTES = 64 * 1024 * 1024  # one collision mesh file; real hand meshes are far smaller
+MAX_MESH_FACES = 2_000_000
 _UNIT = re.compile(rb"<unit\b[^>]*\bmeter\s*=\s*[\"']([0-9.eE+-]+)[\"']")
 
 
@@ -38,6 +41,41 @@ def read_stl(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return _merge(tris)
 
 
+def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a Wavefront OBJ's vertices and faces with numpy (polygons fan-triangulated, negative
+    indices resolved, `v/vt/vn` references accepted); materials and texture data are ignored."""
+    text = Path(path).read_bytes().decode("utf-8", errors="replace")
+    verts: list[list[str]] = []
+    faces: list[tuple[int, int, int]] = []
+    for n, line in enumerate(text.splitlines(), 1):
+        parts = line.split()
+        if not parts:
+            continue
+        if parts[0] == "v":
+            if len(parts) < 4:
+                raise ValueError(f"line {n}: a vertex needs x y z")
+            verts.append(parts[1:4])
+        elif parts[0] == "f":
+            if len(parts) < 4:
+                raise ValueError(f"line {n}: a face needs at least 3 vertices")
+            try:
+                idx = [int(p.split("/")[0]) for p in parts[1:]]
+            except ValueError:
+                raise ValueError(f"line {n}: face indices are not integers") from None
+            nv = len(verts)
+            idx = [i - 1 if i > 0 else nv + i for i in idx]
+            if any(i < 0 or i >= nv for i in idx) or 0 in (int(p.split("/")[0]) for p in parts[1:]):
+                raise ValueError(f"line {n}: face index out of range (the file has {nv} vertices so far)")
+            faces.extend((idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1))
+            if len(faces) > MAX_MESH_FACES:
+                raise ValueError(f"more than {MAX_MESH_FACES} triangles")
+    try:
+        v = np.array(verts, dtype=float).reshape(-1, 3)
+    except ValueError:
+        raise ValueError("vertex coordinates are not numbers") from None
+    return v, np.array(faces, dtype=np.int64).reshape(-1, 3)
+
+
 def _merge(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     verts, inverse = np.unique(tris.reshape(-1, 3), axis=0, return_inverse=True)
     return verts, inverse.reshape(-1, 3).astype(np.int64)
@@ -48,13 +86,23 @@ def load_mesh_arrays(path: Path, file: object, place: str, cache: dict) -> tuple
     key = str(Path(path).resolve())
     if key in cache:
         return cache[key]
-    if Path(path).suffix.lower() == ".stl":
+    try:
+        size = Path(path).stat().st_size
+    except OSError as exc:
+        raise InputError.at(file, place, f"cannot read mesh {path}: {exc.strerror or exc}", "check the path") from None
+    if size > MAX_MESH_BYTES:
+        raise InputError.at(file, place, f"mesh {path} is {size} bytes, over the {MAX_MESH_BYTES >> 20} MiB limit",
+                            "decimate the collision mesh (a few thousand triangles is plenty)")
+    suffix = Path(path).suffix.lower()
+    if suffix in (".stl", ".obj"):
         try:
-            vertices, faces = read_stl(Path(path))
+            vertices, faces = read_stl(Path(path)) if suffix == ".stl" else read_obj(Path(path))
         except (ValueError, OSError) as exc:
             raise InputError.at(file, place, f"cannot load mesh {path}: {exc}", "check the mesh file") from None
         if len(faces) == 0:
             raise InputError.at(file, place, f"mesh {path} has no triangles", "export the mesh with faces")
+        if not np.all(np.isfinite(vertices)):
+            raise InputError.at(file, place, f"mesh {path} has non-finite vertices", "repair the mesh")
         cache[key] = (vertices, faces)
         return vertices, faces
     import trimesh
@@ -99,6 +147,53 @@ def primitive_shape(kind: str, origin: np.ndarray, size: tuple[float, ...], file
         raise InputError.at(file, place, f"{kind} dimensions {list(size)} must be finite and > 0",
                             "give positive sizes in metres")
     return Shape(kind=kind, origin=origin, size=tuple(float(s) for s in size))
+
+
+def _round_mesh(radius: float, half: float, axes: tuple[float, float, float], n: int = 16) -> tuple[
+        np.ndarray, np.ndarray]:
+    """A closed UV mesh, faces wound outward: an ellipsoid (`radius`·`axes`) or, with `half` > 0, a
+    capsule (two hemispheres `2·half` apart along z, the equator ring doubled for the cylinder)."""
+    rings = 2 * (n // 4)
+    ks = list(range(1, rings // 2 + 1)) + list(range(rings // 2 if half > 0 else rings // 2 + 1, rings))
+    shifts = [half] * (rings // 2) + [-half] * (len(ks) - rings // 2)
+    phi = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ax = np.asarray(axes, dtype=float) * radius
+    rows = []
+    for k, dz in zip(ks, shifts, strict=True):
+        t = k * np.pi / rings
+        rows.append(np.stack([np.sin(t) * np.cos(phi) * ax[0], np.sin(t) * np.sin(phi) * ax[1],
+                              np.full(n, np.cos(t) * ax[2] + dz)], axis=-1))
+    v = np.concatenate([[[0.0, 0.0, ax[2] + half]], np.concatenate(rows), [[0.0, 0.0, -ax[2] - half]]])
+    m, last = len(rows), len(v) - 1
+    faces: list[tuple[int, int, int]] = []
+    for k in range(n):
+        k1 = (k + 1) % n
+        faces.append((0, 1 + k, 1 + k1))
+        for r in range(m - 1):
+            a, b = 1 + r * n + k, 1 + r * n + k1
+            faces += [(a, a + n, b), (b, a + n, b + n)]
+        base = 1 + (m - 1) * n
+        faces.append((last, base + k1, base + k))
+    return v, np.array(faces, dtype=np.int64)
+
+
+def capsule_shape(origin: np.ndarray, radius: float, length: float, file: object, place: str) -> Shape:
+    """A capsule along z (cylinder `length` between hemispheres of `radius`) as a closed mesh."""
+    for x, what in ((radius, "radius"), (length, "length")):
+        if not np.isfinite(x) or x < 0 or (what == "radius" and x == 0):
+            raise InputError.at(file, place, f"capsule {what} {x} must be finite and > 0", "give sizes in metres")
+    v, f = _round_mesh(float(radius), 0.5 * float(length), (1.0, 1.0, 1.0))
+    return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source=f"capsule r={radius:g} l={length:g}")
+
+
+def ellipsoid_shape(origin: np.ndarray, semi_axes: tuple[float, float, float], file: object, place: str) -> Shape:
+    """An ellipsoid with the given semi-axes (m) as a closed mesh."""
+    if len(semi_axes) != 3 or any(not np.isfinite(a) or a <= 0 for a in semi_axes):
+        raise InputError.at(file, place, f"ellipsoid semi-axes {list(semi_axes)} must be finite and > 0",
+                            "give three sizes in metres")
+    v, f = _round_mesh(1.0, 0.0, tuple(float(a) for a in semi_axes))  # type: ignore[arg-type]
+    return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source="ellipsoid " + " ".join(
+        f"{a:g}" for a in semi_axes))
 
 
 def shape_bounding_radius(shape: Shape) -> float:

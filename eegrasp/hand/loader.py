@@ -6,13 +6,27 @@ with its SRDF (same stem beside it, in a sibling `srdf/` folder, or `--srdf`), o
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from eegrasp.errors import InputError
 from eegrasp.hand.build import FingerSpec, HandSpec, RawModel, assemble
 from eegrasp.hand.files import read_text
 from eegrasp.hand.model import Hand
+
+if TYPE_CHECKING:
+    from eegrasp.hand.estimate import ActuatorSource, Estimates
+    from eegrasp.hand.infer import InferredFingers
+
+
+@dataclass(frozen=True)
+class Loaded:
+    """A loaded hand with what was inferred (fingers) and estimated (hand data), if anything."""
+
+    hand: Hand
+    inferred: InferredFingers | None = None
+    estimates: Estimates | None = None
 
 
 def load_yaml_document(path: Path, what: str = "profile") -> Any:
@@ -56,9 +70,6 @@ def _with_srdf(raw: RawModel, srdf_path: Path | None, spec: HandSpec, mode: str,
     from eegrasp.hand.urdf import parse_srdf, srdf_fingers
 
     if srdf_path is None:
-        if not spec.fingers:
-            raise InputError.at(source, "fingers", "no SRDF found and no fingers declared",
-                                "put NAME.srdf beside the URDF, pass --srdf, or declare fingers in a profile")
         return spec
     srdf = parse_srdf(read_text(srdf_path, "SRDF"), srdf_path)
     names = {j.name for j in raw.joints}
@@ -88,11 +99,23 @@ def load_hand(
     xacro_args: dict[str, str] | None = None,
     trust_xacro: bool = False,
 ) -> Hand:
-    """Load and validate a hand from a YAML profile, a URDF (+SRDF) or a xacro file.
+    """Load and validate a hand from a YAML profile, a URDF (+SRDF), a xacro or an MJCF file.
 
     xacro expressions are evaluated by a safe, bounded evaluator unless `trust_xacro` (which runs
     the file's Python, as ROS's xacro does).
     """
+    return load_hand_detail(path, srdf, packages, collision, xacro_args, trust_xacro).hand
+
+
+def load_hand_detail(
+    path: str | Path,
+    srdf: str | Path | None = None,
+    packages: dict[str, Path] | None = None,
+    collision: bool = True,
+    xacro_args: dict[str, str] | None = None,
+    trust_xacro: bool = False,
+) -> Loaded:
+    """`load_hand`, also returning what was inferred from the tree and estimated from the file."""
     path = Path(path)
     packages = {k: Path(v) for k, v in (packages or {}).items()}
     kind = _kind(path)
@@ -100,46 +123,7 @@ def load_hand(
     if srdf_path is not None and not srdf_path.is_file():
         raise InputError.at(srdf_path, None, "SRDF file not found", "check the --srdf path")
     if kind == "yaml":
-        from eegrasp.hand.profile import inline_raw, parse_profile, profile_spec
-
-        prof = parse_profile(load_yaml_document(path), path)
-        spec = profile_spec(prof, path)
-        kin = prof.kinematics
-        pk = {k: (path.parent / v) for k, v in kin.packages.items()}
-        pk.update(packages)
-        if kin.links is not None:
-            raw = inline_raw(prof, path)
-            raw.packages = pk
-            if srdf_path is not None or kin.srdf:
-                spec = _with_srdf(raw, srdf_path or path.parent / str(kin.srdf), spec, prof.options.finger_groups,
-                                  path)
-        else:
-            ref = path.parent / str(kin.urdf or kin.xacro)
-            if not ref.is_file():
-                raise InputError.at(path, "kinematics." + ("urdf" if kin.urdf else "xacro"),
-                                    f"referenced file {ref} not found", "give a path relative to the profile")
-            if kin.xacro:
-                from eegrasp.hand.xacro_io import expand_xacro
-
-                args = dict(kin.xacro_args)
-                args.update(xacro_args or {})
-                text = expand_xacro(ref, pk, args, trust=trust_xacro)
-            else:
-                text = read_text(ref, "URDF")
-            raw = _urdf_raw(text, ref, pk)
-            raw.name = prof.name
-            raw.sources.insert(0, str(path))
-            for pj in kin.passive_joints:
-                for j in raw.joints:
-                    if j.name == pj:
-                        j.passive = True
-            srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else _find_srdf(ref))
-            if srdf_file is not None and not Path(srdf_file).is_file():
-                raise InputError.at(path, "kinematics.srdf", f"SRDF {srdf_file} not found", "fix the path")
-            spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)
-        _apply_finger_defaults(spec, prof.defaults.friction, prof.defaults.torsion_friction,
-                               prof.defaults.force_limit)
-        return assemble(raw, spec, load_collision=collision)
+        return _load_profile(path, srdf_path, packages, collision, xacro_args, trust_xacro)
     if kind == "xacro":
         from eegrasp.hand.xacro_io import expand_xacro
 
@@ -148,8 +132,101 @@ def load_hand(
         text = read_text(path, "URDF")
     raw = _urdf_raw(text, path, packages)
     spec = HandSpec(fingers=[], fingers_file=None, source=str(path))
-    spec = _with_srdf(raw, srdf_path or _find_srdf(path), spec, "end_effector", path)
-    return assemble(raw, spec, load_collision=collision)
+    srdf_file = srdf_path or _find_srdf(path)
+    spec = _with_srdf(raw, srdf_file, spec, "end_effector", path)
+    inferred = _infer_into(raw, spec) if srdf_file is None else None
+    hand = assemble(raw, spec, load_collision=collision)
+    if inferred is None:
+        return Loaded(hand)
+    return _finish_inferred(hand, inferred, True)
+
+
+def _infer_into(raw: RawModel, spec: HandSpec) -> InferredFingers | None:
+    """Infer the fingers into `spec` when there is no SRDF and the profile declares none."""
+    if spec.fingers:
+        return None
+    from eegrasp.hand.infer import infer_fingers
+
+    inferred = infer_fingers(raw)
+    spec.fingers = list(inferred.fingers)
+    spec.fingers_file = raw.file
+    return inferred
+
+
+def _finish_inferred(hand: Hand, inferred: InferredFingers, estimate_data: bool,
+                     sources: dict[str, ActuatorSource] | None = None,
+                     friction: dict[str, float] | None = None) -> Loaded:
+    """Choose the opposing finger (unless declared), warn that fingers were inferred, estimate data."""
+    from eegrasp.hand.infer import opposing_finger
+
+    notes = [f"palm {inferred.palm!r}: the lowest common ancestor of the fingertips", *inferred.notes]
+    opp = hand.opposing_finger
+    if opp is None:
+        opp, why = opposing_finger(hand)
+        notes.append(why)
+    names = ", ".join(f.name for f in hand.fingers)
+    warnings = [*hand.warnings, f"fingers ({names}) and opposing finger {opp!r} inferred from the kinematic "
+                "tree (no SRDF or profile declares them): check them, or fix them in a profile written by "
+                "`eegrasp init`"]
+    hand = replace(hand, opposing_finger=opp, notes=tuple(notes))
+    est = None
+    if estimate_data:
+        from eegrasp.hand.estimate import estimate, with_estimates
+
+        est = estimate(hand, sources, friction)
+        hand = with_estimates(hand, est)
+        warnings.append("hand data estimated (no profile states it): " + est.summary()
+                        + "; `eegrasp init` writes them into an editable profile")
+    return Loaded(replace(hand, warnings=tuple(warnings)), inferred, est)
+
+
+def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path], collision: bool,
+                  xacro_args: dict[str, str] | None, trust_xacro: bool = False) -> Loaded:
+    """A YAML profile: inline kinematics, or a referenced URDF/xacro (+SRDF, else inferred fingers)."""
+    from eegrasp.hand.profile import inline_raw, parse_profile, profile_spec
+
+    prof = parse_profile(load_yaml_document(path), path)
+    spec = profile_spec(prof, path)
+    kin = prof.kinematics
+    pk = {k: (path.parent / v) for k, v in kin.packages.items()}
+    pk.update(packages)
+    if kin.links is not None:
+        raw = inline_raw(prof, path)
+        raw.packages = pk
+        srdf_file = srdf_path or (path.parent / str(kin.srdf) if kin.srdf else None)
+        if srdf_file is not None:
+            spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)
+    else:
+        ref = path.parent / str(kin.urdf or kin.xacro)
+        if not ref.is_file():
+            raise InputError.at(path, "kinematics." + ("urdf" if kin.urdf else "xacro"),
+                                f"referenced file {ref} not found", "give a path relative to the profile")
+        if kin.xacro:
+            from eegrasp.hand.xacro_io import expand_xacro
+
+            args = dict(kin.xacro_args)
+            args.update(xacro_args or {})
+            text = expand_xacro(ref, pk, args, trust=trust_xacro)
+        else:
+            text = read_text(ref, "URDF")
+        raw = _urdf_raw(text, ref, pk)
+        raw.name = prof.name
+        raw.sources.insert(0, str(path))
+        for pj in kin.passive_joints:
+            for j in raw.joints:
+                if j.name == pj:
+                    j.passive = True
+        srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else _find_srdf(ref))
+        if srdf_file is not None and not Path(srdf_file).is_file():
+            raise InputError.at(path, "kinematics.srdf", f"SRDF {srdf_file} not found", "fix the path")
+        spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)
+    inferred = _infer_into(raw, spec) if srdf_file is None else None
+    _apply_finger_defaults(spec, prof.defaults.friction, prof.defaults.torsion_friction,
+                           prof.defaults.force_limit)
+    hand = assemble(raw, spec, load_collision=collision)
+    if inferred is None:
+        return Loaded(hand)
+    return _finish_inferred(hand, inferred, False)
 
 
 def _apply_finger_defaults(spec: HandSpec, friction: float | None, torsion: float | None,

@@ -142,6 +142,7 @@ class Hand:
     warnings: tuple[str, ...] = ()
     source: str | None = None
     sources: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()  # what was inferred from the tree, and why (printed by `check`)
 
     def __post_init__(self) -> None:
         link_index = {n: i for i, n in enumerate(self.links)}

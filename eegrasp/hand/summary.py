@@ -70,6 +70,7 @@ def hand_summary(hand: Hand) -> dict[str, Any]:
             "motor_constants": dict(data.motor_constants),
         },
         "options": dict(hand.options),
+        "inferred": list(hand.notes),
         "warnings": list(hand.warnings),
     }
 
@@ -106,6 +107,9 @@ def render_summary(s: dict[str, Any]) -> str:
     lines.append("hand data: " + ", ".join(flags))
     if s["opposing_finger"]:
         lines.append(f"opposing finger: {s['opposing_finger']}")
+    if s["inferred"]:
+        lines += ["", "inferred from the kinematic tree (no SRDF or profile declares the fingers):"]
+        lines += [f"  {n}" for n in s["inferred"]]
     for w in s["warnings"]:
         lines.append(f"warning: {w}")
     return "\n".join(lines) + "\n"

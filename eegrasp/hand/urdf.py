@@ -96,6 +96,11 @@ def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path
                 if r is None or ln is None:
                     raise InputError.at(file, sp, "cylinder needs radius and length", "add both attributes")
                 shapes.append(RawShape("cylinder", sp, xyz, rpy, size=(r, ln)))
+            elif tag == "capsule":  # not in the URDF spec, but written by several converters
+                r, ln = _float(geo, "radius", file, sp), _float(geo, "length", file, sp)
+                if r is None or ln is None:
+                    raise InputError.at(file, sp, "capsule needs radius and length", "add both attributes")
+                shapes.append(RawShape("capsule", sp, xyz, rpy, size=(r, ln)))
             elif tag == "sphere":
                 r = _float(geo, "radius", file, sp)
                 if r is None:
@@ -108,7 +113,7 @@ def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path
                 scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
                 shapes.append(RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale))
             else:
-                raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere or mesh")
+                raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere, capsule or mesh")
         links.append(RawLink(name, place, shapes))
     joints: list[RawJoint] = []
     for el in root.findall("joint"):
