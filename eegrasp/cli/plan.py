@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.errors import InputError
+
+if TYPE_CHECKING:
+    from eegrasp.planner.pipeline import ContactMethod, ContactModel
 
 
 def parse_wrench(text: str) -> list[float]:
@@ -72,12 +75,12 @@ def plan(
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object, parse_pose
     from eegrasp.plan import dumps_plan, plan_document
-    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, check_settings, primitive_columns
+    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, primitive_columns
 
     settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed,
-                            contact_method=contact_method, contact_model=contact_model,
+                            contact_method=cast("ContactMethod", contact_method),
+                            contact_model=cast("ContactModel", contact_model),
                             torsion_friction=torsion_friction, require_force_closure=require_force_closure)
-    check_settings(settings)
     if output is not None and not output.parent.is_dir():
         raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None

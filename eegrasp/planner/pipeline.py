@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Literal, Protocol, get_args
 
 import numpy as np
 
@@ -34,24 +34,45 @@ from eegrasp.planner.regions import (
 from eegrasp.planner.select import select_contacts
 from eegrasp.planner.workspace import fingertip_workspaces, open_configuration
 
-CONTACT_METHODS = ("exact", "milp")
-CONTACT_MODELS = ("point", "soft")
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Finger, Hand
+    from eegrasp.objects.superquadric import Superquadric
+
+ContactMethod = Literal["exact", "milp"]
+ContactModel = Literal["point", "soft"]
+PlanStatus = Literal["ok", "no_grasp"]
+CONTACT_METHODS: tuple[ContactMethod, ...] = get_args(ContactMethod)
+CONTACT_MODELS: tuple[ContactModel, ...] = get_args(ContactModel)
 ETA_BOUNDS = {"pregrasp": (0.0, 1.0), "grasp": (-1.0, 1.0), "final": (0.0, 1.0)}
+MOTOR_KEYS = ("pregrasp", "grasp", "final", "torque")
+PHASES = ("pregrasp", "grasp", "final")
 
 
 @dataclass(frozen=True)
 class PlanSettings:
-    """Every knob of a plan; the defaults are the paper's experiment (Section VII)."""
+    """Every knob of a plan; the defaults are the paper's experiment (Section VII).
+
+    Validated at construction: a value outside its domain raises `InputError` (exit 2) naming the
+    CLI option, so no planner ever sees an unknown contact method or a negative gap.
+    """
 
     samples: int = 120  # samples per fingertip workspace
     gap: float = 0.003  # m: surface band (the virtual inner superquadric)
     cone_edges: int = 8  # friction pyramid edges
     seed: int = 0
-    contact_method: str = "exact"  # exact | milp
-    contact_model: str = "point"  # point | soft
+    contact_method: ContactMethod = "exact"
+    contact_model: ContactModel = "point"
     torsion_friction: float | None = None  # γ (m) for soft contacts; default: each finger's profile value
     require_force_closure: bool = False
     min_normal_force: float = 0.1  # N: f_n ≥ f_min keeps every finger in contact
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+    @property
+    def soft(self) -> bool:
+        """True for the soft-finger contact model (torsional friction about the normal)."""
+        return self.contact_model == "soft"
 
 
 @dataclass(frozen=True)
@@ -65,7 +86,7 @@ class PrimitiveColumn:
 
 
 @dataclass(frozen=True)
-class Contact:
+class PlannedContact:
     """One chosen contact, with the force the finger applies there."""
 
     finger: str
@@ -78,14 +99,14 @@ class Contact:
     motors_at_contact: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PlanResult:
-    """Everything the plan document reports, as arrays (plan.py turns it into JSON)."""
+    """Everything the plan document reports, as arrays (`eegrasp.plan.Plan` turns it into JSON)."""
 
-    status: str
+    status: PlanStatus
     reason: str | None
     warnings: tuple[str, ...]
-    contacts: tuple[Contact, ...]
+    contacts: tuple[PlannedContact, ...]
     holds: bool
     margin: float
     metric: str
@@ -101,8 +122,21 @@ class PlanResult:
     timing_ms: dict[str, float]
 
 
-def primitive_columns(primitives: Sequence[Any], n_actuators: int, source: object = "--primitives") -> tuple[
-        PrimitiveColumn, ...]:
+class PrimitiveLike(Protocol):
+    """What `primitive_columns` reads from a primitive (eegrasp.primitives.Primitive fits)."""
+
+    @property
+    def id(self) -> str: ...
+    @property
+    def type(self) -> str: ...
+    @property
+    def fingers(self) -> Sequence[str]: ...
+    @property
+    def vector(self) -> Sequence[float] | np.ndarray: ...
+
+
+def primitive_columns(primitives: Sequence[PrimitiveLike], n_actuators: int, source: object = "--primitives"
+                      ) -> tuple[PrimitiveColumn, ...]:
     """Validate primitive-like objects (id, type, fingers, vector) against the hand's actuators."""
     cols = []
     for p in primitives:
@@ -116,7 +150,7 @@ def primitive_columns(primitives: Sequence[Any], n_actuators: int, source: objec
 
 
 def check_settings(settings: PlanSettings) -> None:
-    """Refuse (exit 2) settings outside their domain, before any file is read."""
+    """Refuse (exit 2) settings outside their domain, before any file is read (runs at construction)."""
     if settings.contact_method not in CONTACT_METHODS:
         raise InputError.at("--contact-method", None, f"unknown method {settings.contact_method!r}",
                             "use exact or milp")
@@ -133,7 +167,7 @@ def check_settings(settings: PlanSettings) -> None:
         raise InputError.at("--torsion-friction", None, f"{settings.torsion_friction}", "use a length ≥ 0 (m)")
 
 
-def check_hand(hand: Any, settings: PlanSettings, source: object) -> None:
+def check_hand(hand: Hand, settings: PlanSettings, source: object) -> None:
     """Refuse (exit 2) a hand without what the planner needs: stiffness, friction, opposing finger."""
     check_settings(settings)
     k = hand.data.stiffness
@@ -164,16 +198,16 @@ class Planner:
     def solver(self) -> ForceSolver:
         """The force-distribution solver for these settings (created once)."""
         if self._solver is None:
-            self._solver = ForceSolver(cone_edges=self.settings.cone_edges,
-                                       soft=self.settings.contact_model == "soft")
+            self._solver = ForceSolver(cone_edges=self.settings.cone_edges, soft=self.settings.soft)
         return self._solver
 
-    def plan(self, hand: Any, obj: Any, wrench: np.ndarray, primitives: Sequence[PrimitiveColumn]) -> PlanResult:
+    def plan(self, hand: Hand, obj: Superquadric, wrench: np.ndarray,
+             primitives: Sequence[PrimitiveColumn]) -> PlanResult:
         """Run both phases for superquadric `obj` (palm frame) resisting the external `wrench`."""
         return _plan(self, hand, obj, np.asarray(wrench, dtype=float), tuple(primitives))
 
 
-def plan_grasp(hand: Any, obj: Any, wrench: np.ndarray, primitives: Sequence[PrimitiveColumn],
+def plan_grasp(hand: Hand, obj: Superquadric, wrench: np.ndarray, primitives: Sequence[PrimitiveColumn],
                settings: PlanSettings | None = None) -> PlanResult:
     """One-shot planning (a fresh `Planner`); keep a `Planner` to reuse its solvers."""
     return Planner(settings or PlanSettings()).plan(hand, obj, wrench, primitives)
@@ -181,116 +215,243 @@ def plan_grasp(hand: Any, obj: Any, wrench: np.ndarray, primitives: Sequence[Pri
 
 def _decompose_all(P: np.ndarray, motors: dict[str, np.ndarray]) -> dict[str, Decomposition]:
     """η of the pre-grasp, grasp (a delta: may be negative) and final motor vectors."""
-    keys = ("pregrasp", "grasp", "final")
-    return dict(zip(keys, decompose_many(P, [motors[k] for k in keys], [ETA_BOUNDS[k] for k in keys]), strict=True))
+    return dict(zip(PHASES, decompose_many(P, [motors[k] for k in PHASES], [ETA_BOUNDS[k] for k in PHASES]),
+                    strict=True))
 
 
-def _plan(pl: Planner, hand: Any, sq: Any, wrench: np.ndarray, prims: tuple[PrimitiveColumn, ...]) -> PlanResult:
-    """The pipeline body: every stage timed, every early exit a `no_grasp` answer."""
-    s = pl.settings
-    t = {"start": time.perf_counter()}
-    na = hand.n_actuators
-    P = np.column_stack([p.vector for p in prims]) if prims else np.zeros((na, 0))
-    q_open = open_configuration(hand)
-    warnings: list[str] = []
+# ------------------------------------------------------------------ the pipeline's named steps
+class _Clock:
+    """Stage-end timestamps of one run (`_timing` turns them into per-stage milliseconds)."""
 
+    def __init__(self) -> None:
+        self.t = {"start": time.perf_counter()}
+
+    def mark(self, stage: str) -> None:
+        """Record the end of `stage` now."""
+        self.t[stage] = time.perf_counter()
+
+    def mark_missing(self, *stages: str) -> None:
+        """Record stages an early exit skipped as ending now (zero duration)."""
+        for name in stages:
+            self.t.setdefault(name, time.perf_counter())
+
+
+@dataclass(frozen=True)
+class _Surface:
+    """Pre-grasp step 1: the contact regions of every finger and their first-contact order."""
+
+    regions: tuple[Region, ...]
+    order: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Chosen:
+    """Pre-grasp step 2: the contact fingers and the selected point of each (eq. 14)."""
+
+    fingers: tuple[Finger, ...]
+    points: np.ndarray  # (m, 3) palm frame
+    normals: np.ndarray  # (m, 3) unit, into the object
+    q_at: np.ndarray  # (m, na) actuator values reaching each point
+    friction: tuple[float, ...]
+    gamma: tuple[float, ...]  # torsional friction (0 for point contacts)
+    holds: bool
+    margin: float
+    method: str
+
+
+@dataclass(frozen=True)
+class _Pregrasp:
+    """Pre-grasp step 3: the pre-grasp motor vector, link poses there and penetrating links."""
+
+    q: np.ndarray  # (na,)
+    poses: np.ndarray  # (n_links, 4, 4)
+    penetrating: tuple[tuple[str, float], ...]
+    warnings: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Grasp:
+    """Grasp phase: the force problem (eq. 19), its solution and the motor targets (eqs. 3–5)."""
+
+    data: ForceInput
+    forces: ForceSolution
+    motors: dict[str, np.ndarray]
+    warnings: tuple[str, ...]
+
+
+def _surface(hand: Hand, sq: Superquadric, s: PlanSettings) -> tuple[float, _Surface]:
+    """Fingertip workspaces, then contact regions (exact first crossings); returns the split time too."""
     ws = fingertip_workspaces(hand, s.samples, s.seed)
-    t["workspaces"] = time.perf_counter()
+    t_ws = time.perf_counter()
     regions = shared_actuator_stops(hand, contact_regions(hand, ws, sq.radial_distance, s.gap))
-    order = first_contact_order(regions)
-    t["regions"] = time.perf_counter()
+    return t_ws, _Surface(regions, first_contact_order(regions))
 
-    def finish(status: str, reason: str | None, contacts: tuple[Contact, ...], holds: bool, margin: float,
-               method: str, residual: float, motors: dict[str, np.ndarray], penetrating: tuple = ()) -> PlanResult:
-        for name in ("selection", "forces", "motors"):
-            t.setdefault(name, time.perf_counter())
-        decs = _decompose_all(P, motors)
-        t["decomposition"] = time.perf_counter()
-        if decs["final"].residual > 1e-9:
-            warnings.append(f"the primitives do not reproduce the final motors (residual {decs['final'].residual:.3g})")
-        text = metric(s.contact_model, s.cone_edges)
-        return PlanResult(status, reason, tuple(warnings), contacts, holds, margin, text, method, residual,
-                          motors, prims, decs, regions, order, penetrating, wrench, _timing(t))
 
-    idle = {"pregrasp": q_open.copy(), "grasp": np.zeros(na), "final": q_open.copy(), "torque": np.zeros(na)}
-    reason = validity_reason(regions, hand.opposing_finger)
-    if reason is not None:
-        return finish("no_grasp", reason, (), False, 0.0, "none", 0.0, idle)
-
+def _choose(hand: Hand, sq: Superquadric, s: PlanSettings, regions: tuple[Region, ...]) -> _Chosen:
+    """One point per non-empty region, maximising the Ferrari–Canny margin (eq. 14)."""
     fingers = {f.name: f for f in hand.fingers}
     chosen = [r for r in regions if not r.empty]
-    cf = [fingers[r.finger] for r in chosen]
+    cf = tuple(fingers[r.finger] for r in chosen)
     normals_in = [-np.asarray(sq.normals(r.points), dtype=float) for r in chosen]
-    mu = [float(f.friction) for f in cf]
-    soft = s.contact_model == "soft"
-    gamma = [float(s.torsion_friction if s.torsion_friction is not None else (f.torsion_friction or 0.0))
-             if soft else 0.0 for f in cf]
-    rho = float(sq.max_semi_axis)
-    sel = select_contacts([r.points for r in chosen], normals_in, mu, sq.center, rho, s.cone_edges,
-                          model=s.contact_model, gamma=gamma if soft else None, method=s.contact_method)
-    t["selection"] = time.perf_counter()
-    pts = np.array([r.points[i] for r, i in zip(chosen, sel.indices, strict=True)])
-    nin = np.array([n[i] for n, i in zip(normals_in, sel.indices, strict=True)])
-    q_at = np.array([r.qa[i] for r, i in zip(chosen, sel.indices, strict=True)])
+    mu = tuple(float(f.friction) for f in cf)  # type: ignore[arg-type]  # check_hand: friction is set
+    gamma = tuple(float(s.torsion_friction if s.torsion_friction is not None else (f.torsion_friction or 0.0))
+                  if s.soft else 0.0 for f in cf)
+    sel = select_contacts([r.points for r in chosen], normals_in, list(mu), sq.center, float(sq.max_semi_axis),
+                          s.cone_edges, model=s.contact_model, gamma=list(gamma) if s.soft else None,
+                          method=s.contact_method)
+    return _Chosen(
+        fingers=cf,
+        points=np.array([r.points[i] for r, i in zip(chosen, sel.indices, strict=True)]),
+        normals=np.array([n[i] for n, i in zip(normals_in, sel.indices, strict=True)]),
+        q_at=np.array([r.qa[i] for r, i in zip(chosen, sel.indices, strict=True)]),
+        friction=mu, gamma=gamma, holds=sel.holds, margin=sel.margin, method=sel.method,
+    )
+
+
+def _pregrasp(hand: Hand, sq: Superquadric, s: PlanSettings, q_open: np.ndarray, c: _Chosen) -> _Pregrasp:
+    """Each contact finger's actuators at its chosen point, the rest open; warn on shared actuators,
+    a grasp not in force closure and links that penetrate the object there."""
+    warnings: list[str] = []
     q_pre = q_open.copy()
     span = np.asarray(hand.actuator_upper, float) - np.asarray(hand.actuator_lower, float)
-    for f, q in zip(cf, q_at, strict=True):
+    for f, q in zip(c.fingers, c.q_at, strict=True):
         ids = list(f.actuator_ids)
         moved = np.any(np.abs(q_pre[ids] - q_open[ids]) > 1e-12)
         if moved and np.any(np.abs(q_pre[ids] - q[ids]) > 1e-6 * span[ids]):
             warnings.append(f"{f.name} shares an actuator with another contact finger: its first value is kept")
             continue
         q_pre[ids] = q[ids]
-    if not sel.holds:
+    if not c.holds:
         warnings.append("not in force closure: nearest combination kept"
                         + (" (two point contacts cannot resist torque about the line through them)"
-                           if len(chosen) == 2 and not soft else ""))
+                           if len(c.fingers) == 2 and not s.soft else ""))
     qj = hand.joint_positions(q_pre[None, :])
-    exclude = {f.tip for f in cf} | {f.contact_link for f in cf}
+    exclude = {f.tip for f in c.fingers} | {f.contact_link for f in c.fingers}
     poses = np.asarray(hand.fk_joints(qj), dtype=float)[0]
     pen = tuple(penetrating_links(hand, q_pre, sq.radial_distance, s.gap, exclude, poses))
     for link, depth in pen:
         warnings.append(f"link {link} penetrates the object by {depth * 1e3:.1f} mm at the pre-grasp configuration")
+    return _Pregrasp(q_pre, poses, pen, tuple(warnings))
 
-    # grasp phase: forces (eq. 19) with J·T at the pre-grasp configuration
-    T = np.asarray(hand.transmission(q_pre[None, :]), dtype=float)[0]
-    _, Jq = contact_jacobians(hand, poses, cf)
+
+def _force_input(hand: Hand, sq: Superquadric, s: PlanSettings, wrench: np.ndarray, c: _Chosen,
+                 pre: _Pregrasp) -> ForceInput:
+    """The force-distribution problem (eq. 19) with J·T at the pre-grasp configuration."""
+    T = np.asarray(hand.transmission(pre.q[None, :]), dtype=float)[0]
+    _, Jq = contact_jacobians(hand, pre.poses, list(c.fingers))
     J = Jq @ T  # ∂p/∂q_a through the couplings: τ_a = Tᵀ Jᵀ f (eqs. 3, 4)
     k = np.asarray(hand.data.stiffness, dtype=float)
     lower, upper = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
     tl = hand.data.torque_limit
-    tau_lo, tau_hi = torque_bounds(q_pre, k, lower, upper, None if tl is None else np.asarray(tl, float))
-    fmax = np.array([np.inf if f.force_limit is None else float(f.force_limit) for f in cf])
-    data = ForceInput(pts, nin, np.array(mu), np.array(gamma), np.asarray(sq.center, float), wrench, J,
-                      tau_lo, tau_hi, s.min_normal_force, fmax, rho)
+    tau_lo, tau_hi = torque_bounds(pre.q, k, lower, upper, None if tl is None else np.asarray(tl, float))
+    fmax = np.array([np.inf if f.force_limit is None else float(f.force_limit) for f in c.fingers])
+    return ForceInput(c.points, c.normals, np.array(c.friction), np.array(c.gamma), np.asarray(sq.center, float),
+                      wrench, J, tau_lo, tau_hi, s.min_normal_force, fmax, float(sq.max_semi_axis))
+
+
+def _grasp(pl: Planner, hand: Hand, data: ForceInput, q_pre: np.ndarray, clock: _Clock) -> _Grasp:
+    """Solve the forces, then the motor targets that apply them through the stiffness (eqs. 3–5)."""
     fs: ForceSolution = pl.solver().solve(data)
-    t["forces"] = time.perf_counter()
+    clock.mark("forces")
+    k = np.asarray(hand.data.stiffness, dtype=float)
+    lower, upper = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
     mt = motor_targets(q_pre, fs.actuator_torque, k, lower, upper)
-    if mt.clipped > 1e-9:
-        warnings.append(f"motor targets clipped to their limits by up to {mt.clipped:.3g} rad")
+    warnings = (f"motor targets clipped to their limits by up to {mt.clipped:.3g} rad",) if mt.clipped > 1e-9 else ()
     motors = {"pregrasp": q_pre, "grasp": mt.final - q_pre, "final": mt.final, "torque": mt.torque}
-    t["motors"] = time.perf_counter()
-    contacts = tuple(
-        Contact(f.name, pts[i], nin[i], mu[i], gamma[i], fs.forces[i], float(fs.torsion[i]), q_at[i])
-        for i, f in enumerate(cf))
+    clock.mark("motors")
+    return _Grasp(data, fs, motors, warnings)
+
+
+def _infeasible_reason(pl: Planner, s: PlanSettings, g: _Grasp, c: _Chosen) -> str:
+    """Why no admissible forces balance the load, with the friction that would (when friction is it)."""
+    why = (f"no admissible contact forces balance the load: residual {g.forces.residual:.3g} "
+           f"(friction cones, f_n ≥ {s.min_normal_force:g} N, torque and headroom limits)")
+    need = friction_needed(pl.solver(), g.data)
+    if need is not None:
+        return why + f"; these contacts would need friction μ ≥ {need:.3g} (profile: {min(c.friction):g})"
+    if len(c.fingers) == 2 and not s.soft:
+        return why + ("; more friction alone would not help: two point contacts cannot resist the load's moment"
+                      " about the line through them (try --contact-model soft)")
+    return why + "; more friction alone would not help (torque or headroom limits)"
+
+
+def _contacts(c: _Chosen, fs: ForceSolution) -> tuple[PlannedContact, ...]:
+    """The chosen contacts with the forces the fingers apply there."""
+    return tuple(
+        PlannedContact(f.name, c.points[i], c.normals[i], c.friction[i], c.gamma[i], fs.forces[i],
+                       float(fs.torsion[i]), c.q_at[i])
+        for i, f in enumerate(c.fingers))
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What every answer of one run shares: inputs, regions, the clock and the warnings so far."""
+
+    settings: PlanSettings
+    prims: tuple[PrimitiveColumn, ...]
+    P: np.ndarray
+    wrench: np.ndarray
+    surface: _Surface
+    clock: _Clock
+    warnings: list[str]
+
+
+def _finish(run: _Run, *, status: PlanStatus, reason: str | None, motors: dict[str, np.ndarray],
+            contacts: tuple[PlannedContact, ...] = (), holds: bool = False, margin: float = 0.0,
+            method: str = "none", residual: float = 0.0,
+            penetrating: tuple[tuple[str, float], ...] = ()) -> PlanResult:
+    """Decompose the motor vectors on the primitives and assemble the result (by keyword)."""
+    run.clock.mark_missing("selection", "forces", "motors")
+    decs = _decompose_all(run.P, motors)
+    run.clock.mark("decomposition")
+    if decs["final"].residual > 1e-9:
+        run.warnings.append(f"the primitives do not reproduce the final motors (residual {decs['final'].residual:.3g})")
+    s = run.settings
+    return PlanResult(
+        status=status, reason=reason, warnings=tuple(run.warnings), contacts=contacts, holds=holds,
+        margin=margin, metric=metric(s.contact_model, s.cone_edges), selection_method=method,
+        equilibrium_residual=residual, motors=motors, primitives=run.prims, decompositions=decs,
+        regions=run.surface.regions, first_contact_order=run.surface.order, penetrating=penetrating,
+        wrench=run.wrench, timing_ms=_timing(run.clock.t),
+    )
+
+
+def _plan(pl: Planner, hand: Hand, sq: Superquadric, wrench: np.ndarray,
+          prims: tuple[PrimitiveColumn, ...]) -> PlanResult:
+    """The pipeline: named steps, every stage timed, every early exit a `no_grasp` answer."""
+    s = pl.settings
+    clock = _Clock()
+    na = hand.n_actuators
+    P = np.column_stack([p.vector for p in prims]) if prims else np.zeros((na, 0))
+    q_open = open_configuration(hand)
+    t_ws, surface = _surface(hand, sq, s)
+    clock.t["workspaces"] = t_ws
+    clock.mark("regions")
+    run = _Run(s, prims, P, wrench, surface, clock, [])
+    idle = {"pregrasp": q_open.copy(), "grasp": np.zeros(na), "final": q_open.copy(), "torque": np.zeros(na)}
+    reason = validity_reason(surface.regions, hand.opposing_finger)  # type: ignore[arg-type]  # check_hand
+    if reason is not None:
+        return _finish(run, status="no_grasp", reason=reason, motors=idle)
+
+    chosen = _choose(hand, sq, s, surface.regions)
+    clock.mark("selection")
+    pre = _pregrasp(hand, sq, s, q_open, chosen)
+    run.warnings.extend(pre.warnings)
+    g = _grasp(pl, hand, _force_input(hand, sq, s, wrench, chosen, pre), pre.q, clock)
+    run.warnings.extend(g.warnings)
+    fs = g.forces
     if not fs.feasible:
-        why = (f"no admissible contact forces balance the load: residual {fs.residual:.3g} "
-               f"(friction cones, f_n ≥ {s.min_normal_force:g} N, torque and headroom limits)")
-        need = friction_needed(pl.solver(), data)
-        if need is not None:
-            why += f"; these contacts would need friction μ ≥ {need:.3g} (profile: {min(mu):g})"
-        else:
-            why += ("; more friction alone would not help: two point contacts cannot resist the load's moment"
-                    " about the line through them (try --contact-model soft)" if len(cf) == 2 and not soft
-                    else "; more friction alone would not help (torque or headroom limits)")
-        return finish("no_grasp", why, (), sel.holds, sel.margin, sel.method, fs.residual, idle, pen)
-    if s.require_force_closure and not sel.holds:
-        return finish("no_grasp", "the contacts are not in force closure (--require-force-closure)", (),
-                      False, 0.0, sel.method, fs.residual, idle, pen)
-    return finish("ok", None, contacts, sel.holds, sel.margin, sel.method, fs.residual, motors, pen)
+        return _finish(run, status="no_grasp", reason=_infeasible_reason(pl, s, g, chosen), motors=idle,
+                       holds=chosen.holds, margin=chosen.margin, method=chosen.method, residual=fs.residual,
+                       penetrating=pre.penetrating)
+    if s.require_force_closure and not chosen.holds:
+        return _finish(run, status="no_grasp", reason="the contacts are not in force closure (--require-force-closure)",
+                       motors=idle, method=chosen.method, residual=fs.residual, penetrating=pre.penetrating)
+    return _finish(run, status="ok", reason=None, motors=g.motors, contacts=_contacts(chosen, fs), holds=chosen.holds,
+                   margin=chosen.margin, method=chosen.method, residual=fs.residual, penetrating=pre.penetrating)
 
 
-def friction_needed(solver: Any, data: ForceInput, top: float = 2.0, steps: int = 12) -> float | None:
+def friction_needed(solver: ForceSolver, data: ForceInput, top: float = 2.0, steps: int = 12) -> float | None:
     """Smallest common scale of the contacts' μ (reported as the lowest μ) that makes eq. 19 feasible.
 
     Bisection on the friction scale with the same solver; None when even `top`·max(μ) fails, i.e.
