@@ -40,7 +40,6 @@ LONG_FUNCTION_ALLOWED: dict[str, str] = {
     "eegrasp/sim/plan_input.py:read_plan": "core (#9 point 1: one typed Plan) replaces it",
     "eegrasp/driver/session.py:Session._stream": "core (#9 point 7: session.py split) splits it",
     # quality (#9 point 4): being split, one module at a time
-    "eegrasp/hand/build.py:assemble": "quality splits it",
     "eegrasp/sim/simulate.py:simulate_plan": "quality splits it",
     "eegrasp/hand/urdf.py:srdf_fingers": "quality splits it",
     "eegrasp/hand/urdf.py:urdf_to_raw": "quality splits it",

@@ -333,23 +333,12 @@ def validate_tree(raw: RawModel) -> None:
     _check_mimics([_make_joint(j, raw.file) for j in raw_joints], {j.name: j for j in raw_joints}, raw.file)
 
 
-def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand:
-    """Validate `raw` + `spec` and build the `Hand` (meshes loaded unless `load_collision` is False)."""
-    warnings = list(spec.warnings)
-    f = raw.file
-    link_order, raw_joints = _build_joints(raw, warnings)
-    raw_by_name = {j.name: j for j in raw_joints}
-    joints = [_make_joint(j, f) for j in raw_joints]
-    _check_mimics(joints, raw_by_name, f)
-    collision = _shapes(raw, {}, load_collision)
-    by_name = {j.name: j for j in joints}
-    link_set = set(link_order)
-
-    # fingers
-    fingers_file = spec.fingers_file if spec.fingers_file is not None else f
+def _check_finger_names(spec: HandSpec, link_order: list[str], fingers_file: object) -> None:
+    """At least one finger, no name twice, every tip and contact link a link of the hand."""
     if not spec.fingers:
         raise InputError.at(fingers_file, "fingers", "the hand has no fingers",
                             "declare fingers (profile `fingers:`) or SRDF groups with collision geometry")
+    link_set = set(link_order)
     seen_f: set[str] = set()
     for fs in spec.fingers:
         if fs.name in seen_f:
@@ -360,7 +349,17 @@ def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand
                 raise InputError.at(fingers_file, fs.place, f"finger {fs.name!r}: {what} {ln!r} is not a link of "
                                     "the hand", nearest(ln, link_order))
 
-    # floating/planar joints: a mount upstream of every tip is frozen, anything else is an error
+
+@dataclass(frozen=True)
+class _Mounts:
+    """The joints with floating/planar mounts frozen, and the warnings saying so."""
+
+    joints: list[Joint]
+    warnings: tuple[str, ...]
+
+
+def _freeze_mounts(joints: list[Joint], spec: HandSpec, raw_by_name: dict[str, RawJoint], file: object) -> _Mounts:
+    """Floating/planar joints: a mount upstream of every tip is frozen, anything else is an error."""
     parent_joint = {j.child: j for j in joints}
 
     def path(link: str) -> list[str]:
@@ -371,18 +370,22 @@ def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand
         return out
 
     tip_paths = [set(path(fs.contact_link or fs.tip)) | set(path(fs.tip)) for fs in spec.fingers]
+    out = list(joints)
+    warnings: list[str] = []
     for i, j in enumerate(joints):
         if j.type in ("floating", "planar"):
             if all(j.name in p for p in tip_paths):
                 warnings.append(f"{j.type} joint {j.name!r} is upstream of every fingertip: frozen as a fixed mount")
-                joints[i] = Joint(name=j.name, type="fixed", parent=j.parent, child=j.child, origin=j.origin,
-                                  axis=j.axis, lower=0.0, upper=0.0)
+                out[i] = Joint(name=j.name, type="fixed", parent=j.parent, child=j.child, origin=j.origin,
+                               axis=j.axis, lower=0.0, upper=0.0)
             else:
-                raise InputError.at(f, raw_by_name[j.name].place, f"{j.type} joint {j.name!r} lies on the path to "
-                                    "a fingertip", "model the finger with revolute/prismatic joints")
-    by_name = {j.name: j for j in joints}
+                raise InputError.at(file, raw_by_name[j.name].place, f"{j.type} joint {j.name!r} lies on the path "
+                                    "to a fingertip", "model the finger with revolute/prismatic joints")
+    return _Mounts(out, tuple(warnings))
 
-    # actuators: profile order (must list every actuated joint), else document order
+
+def _actuator_order(raw_joints: list[RawJoint], by_name: dict[str, Joint], spec: HandSpec, file: object) -> list[str]:
+    """The motor order: the profile's (which must list every actuated joint), else document order."""
     actuated = [j.name for j in raw_joints if by_name[j.name].actuated]
     if spec.actuators:
         names = [a.name for a in spec.actuators]
@@ -402,32 +405,49 @@ def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand
     else:
         order = actuated
     if not order:
-        raise InputError.at(f, "joints", "the hand has no actuated joint", "make at least one joint actuated")
+        raise InputError.at(file, "joints", "the hand has no actuated joint", "make at least one joint actuated")
+    return order
 
-    def arr(attr: str) -> np.ndarray | None:
-        if not spec.actuators:
-            return None
-        vals = [getattr(a, attr) for a in spec.actuators]
-        if all(v is None for v in vals):
-            return None
-        for a, v in zip(spec.actuators, vals, strict=True):
-            if v is None:
-                raise InputError.at(spec.actuators_file, f"{a.place}.{attr}", f"{attr} is set for some actuators "
-                                    f"but not for {a.name!r}", f"give {attr} for every actuator")
-            if not math.isfinite(v) or v <= 0:
-                raise InputError.at(spec.actuators_file, f"{a.place}.{attr}", f"{attr} {v} must be > 0",
-                                    f"give a positive {attr}")
-        return np.array(vals, dtype=float)
 
-    data = HandData(stiffness=arr("stiffness"), torque_limit=arr("torque_limit"), torque_peak=arr("torque_peak"),
-                    max_current_ma=arr("max_current_ma"), motor_constants=dict(spec.motor_constants))
+def _per_actuator(spec: HandSpec, attr: str) -> np.ndarray | None:
+    """One profile value per actuator (all given and > 0), or None when no actuator gives it."""
+    if not spec.actuators:
+        return None
+    vals = [getattr(a, attr) for a in spec.actuators]
+    if all(v is None for v in vals):
+        return None
+    for a, v in zip(spec.actuators, vals, strict=True):
+        if v is None:
+            raise InputError.at(spec.actuators_file, f"{a.place}.{attr}", f"{attr} is set for some actuators "
+                                f"but not for {a.name!r}", f"give {attr} for every actuator")
+        if not math.isfinite(v) or v <= 0:
+            raise InputError.at(spec.actuators_file, f"{a.place}.{attr}", f"{attr} {v} must be > 0",
+                                f"give a positive {attr}")
+    return np.array(vals, dtype=float)
 
-    hand = Hand(name=spec.name or raw.name, root=link_order[0], links=tuple(link_order), joints=tuple(joints),
-                actuators=tuple(order), fingers=(), collision=collision, data=data,
-                opposing_finger=spec.opposing_finger, options=dict(spec.options), warnings=(),
-                source=spec.source or str(raw.file), sources=tuple(raw.sources))
+
+def _hand_data(spec: HandSpec) -> HandData:
+    """The planning data of the motors: stiffness, torque limits, current limits, motor constants."""
+    return HandData(stiffness=_per_actuator(spec, "stiffness"), torque_limit=_per_actuator(spec, "torque_limit"),
+                    torque_peak=_per_actuator(spec, "torque_peak"),
+                    max_current_ma=_per_actuator(spec, "max_current_ma"),
+                    motor_constants=dict(spec.motor_constants))
+
+
+@dataclass(frozen=True)
+class _Fingers:
+    """The checked fingers of a hand, and the warnings about them."""
+
+    fingers: tuple[Finger, ...]
+    warnings: tuple[str, ...]
+
+
+def _fingers(hand: Hand, spec: HandSpec, fingers_file: object) -> _Fingers:
+    """Each declared finger on the built hand: its chain, the actuators that move it, its pad data."""
     act_index = hand.actuator_index
+    joints = hand.joints
     fingers = []
+    warnings: list[str] = []
     for fs in spec.fingers:
         contact = fs.contact_link or fs.tip
         jids = hand.path_joints(contact)
@@ -446,6 +466,29 @@ def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand
     if spec.opposing_finger is not None and spec.opposing_finger not in {x.name for x in fingers}:
         raise InputError.at(fingers_file, spec.opposing_place, f"opposing finger {spec.opposing_finger!r} is not a "
                             "finger", nearest(spec.opposing_finger, [x.name for x in fingers]))
-    object.__setattr__(hand, "fingers", tuple(fingers))
-    object.__setattr__(hand, "warnings", tuple(warnings))
+    return _Fingers(tuple(fingers), tuple(warnings))
+
+
+def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand:
+    """Validate `raw` + `spec` and build the `Hand` (meshes loaded unless `load_collision` is False)."""
+    warnings = list(spec.warnings)
+    f = raw.file
+    link_order, raw_joints = _build_joints(raw, warnings)
+    raw_by_name = {j.name: j for j in raw_joints}
+    joints = [_make_joint(j, f) for j in raw_joints]
+    _check_mimics(joints, raw_by_name, f)
+    collision = _shapes(raw, {}, load_collision)
+    fingers_file = spec.fingers_file if spec.fingers_file is not None else f
+    _check_finger_names(spec, link_order, fingers_file)
+    mounts = _freeze_mounts(joints, spec, raw_by_name, f)
+    joints = mounts.joints
+    warnings.extend(mounts.warnings)
+    order = _actuator_order(raw_joints, {j.name: j for j in joints}, spec, f)
+    hand = Hand(name=spec.name or raw.name, root=link_order[0], links=tuple(link_order), joints=tuple(joints),
+                actuators=tuple(order), fingers=(), collision=collision, data=_hand_data(spec),
+                opposing_finger=spec.opposing_finger, options=dict(spec.options), warnings=(),
+                source=spec.source or str(raw.file), sources=tuple(raw.sources))
+    fingers = _fingers(hand, spec, fingers_file)
+    object.__setattr__(hand, "fingers", fingers.fingers)
+    object.__setattr__(hand, "warnings", (*warnings, *fingers.warnings))
     return hand
