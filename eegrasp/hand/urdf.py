@@ -10,9 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from eegrasp.errors import InputError
 from eegrasp.hand.build import FingerSpec, RawJoint, RawLink, RawModel, RawShape, nearest
+
+if TYPE_CHECKING:
+    from lxml.etree import _Element
 
 
 def parse_xml(text: str, file: object, what: str):  # -> lxml.etree._Element
@@ -68,89 +72,93 @@ def _origin(el, file: object, place: str):
             _floats(o.get("rpy"), 3, file, place, "origin rpy", (0.0, 0.0, 0.0)))
 
 
+def _collision_shape(c: _Element, file: Path, sp: str) -> RawShape:
+    """One <collision> element: its origin and its box, cylinder, capsule, sphere or mesh geometry."""
+    xyz, rpy = _origin(c, file, sp)
+    g = c.find("geometry")
+    if g is None or len(g) == 0:
+        raise InputError.at(file, sp, "collision element without geometry", "add <geometry>")
+    geo = g[0]
+    tag = str(geo.tag)  # comments and PIs are removed by the parser
+    if tag == "box":
+        size = _floats(geo.get("size"), 3, file, sp, "box size", ())
+        return RawShape("box", sp, xyz, rpy, size=size)
+    if tag in ("cylinder", "capsule"):  # capsule: not in the URDF spec, but written by several converters
+        r, ln = _float(geo, "radius", file, sp), _float(geo, "length", file, sp)
+        if r is None or ln is None:
+            raise InputError.at(file, sp, f"{tag} needs radius and length", "add both attributes")
+        return RawShape(tag, sp, xyz, rpy, size=(r, ln))
+    if tag == "sphere":
+        r = _float(geo, "radius", file, sp)
+        if r is None:
+            raise InputError.at(file, sp, "sphere needs a radius", "add radius=…")
+        return RawShape("sphere", sp, xyz, rpy, size=(r,))
+    if tag == "mesh":
+        uri = geo.get("filename")
+        if not uri:
+            raise InputError.at(file, sp, "mesh without filename", "add filename=…")
+        scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
+        return RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale)
+    raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere, capsule or mesh")
+
+
+def _raw_link(el: _Element, file: Path) -> RawLink:
+    """One <link>: its name and collision elements (visuals ignored)."""
+    name = el.get("name")
+    if not name:
+        raise InputError.at(file, "<link>", "a link has no name", "add name=…")
+    place = f"link {name!r}"
+    shapes = [_collision_shape(c, file, f"{place} collision[{k}]") for k, c in enumerate(el.findall("collision"))]
+    return RawLink(name, place, shapes)
+
+
+def _raw_joint(el: _Element, file: Path) -> RawJoint:
+    """One <joint>: type, parent and child, origin, axis, limits and the mimic (with nlFunPos)."""
+    name = el.get("name")
+    if not name:
+        raise InputError.at(file, "<joint>", "a joint has no name", "add name=…")
+    place = f"joint {name!r}"
+    jtype = el.get("type") or ""
+    p, c = el.find("parent"), el.find("child")
+    parent = p.get("link") if p is not None else None
+    child = c.get("link") if c is not None else None
+    if not parent or not child:
+        raise InputError.at(file, place, "joint needs <parent link=…> and <child link=…>", "add both")
+    xyz, rpy = _origin(el, file, place)
+    ax = el.find("axis")
+    axis = _floats(ax.get("xyz") if ax is not None else None, 3, file, place, "axis", (1.0, 0.0, 0.0))
+    lim = el.find("limit")
+    lower = upper = vel = eff = None
+    if lim is not None:
+        lower = _float(lim, "lower", file, place)
+        upper = _float(lim, "upper", file, place)
+        vel = _float(lim, "velocity", file, place)
+        eff = _float(lim, "effort", file, place)
+        if jtype in ("revolute", "prismatic"):
+            lower = 0.0 if lower is None else lower  # URDF default
+            upper = 0.0 if upper is None else upper
+    mim = el.find("mimic")
+    mj = mult = off = expr = None
+    if mim is not None:
+        mj = mim.get("joint")
+        if not mj:
+            raise InputError.at(file, f"{place}.mimic", "mimic without joint=…", "name the source joint")
+        mult = _float(mim, "multiplier", file, f"{place}.mimic")
+        off = _float(mim, "offset", file, f"{place}.mimic")
+        expr = mim.get("nlFunPos")
+    return RawJoint(name=name, type=jtype, parent=parent, child=child, place=place,
+                    xyz=xyz, rpy=rpy, axis=axis, lower=lower, upper=upper, velocity=vel, effort=eff,
+                    mimic_joint=mj, multiplier=1.0 if mult is None else mult,
+                    offset=0.0 if off is None else off, expression=expr)
+
+
 def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path | None = None) -> RawModel:
     """Read URDF text into a `RawModel` (collision elements only; visuals ignored)."""
     root = parse_xml(text, file, "URDF")
     if root.tag != "robot":
         raise InputError.at(file, f"<{root.tag}>", "the root element is not <robot>", "give a URDF file")
-    links: list[RawLink] = []
-    for el in root.findall("link"):
-        name = el.get("name")
-        if not name:
-            raise InputError.at(file, "<link>", "a link has no name", "add name=…")
-        place = f"link {name!r}"
-        shapes = []
-        for k, c in enumerate(el.findall("collision")):
-            sp = f"{place} collision[{k}]"
-            xyz, rpy = _origin(c, file, sp)
-            g = c.find("geometry")
-            if g is None or len(g) == 0:
-                raise InputError.at(file, sp, "collision element without geometry", "add <geometry>")
-            geo = g[0]
-            tag = geo.tag
-            if tag == "box":
-                size = _floats(geo.get("size"), 3, file, sp, "box size", ())
-                shapes.append(RawShape("box", sp, xyz, rpy, size=size))
-            elif tag == "cylinder":
-                r, ln = _float(geo, "radius", file, sp), _float(geo, "length", file, sp)
-                if r is None or ln is None:
-                    raise InputError.at(file, sp, "cylinder needs radius and length", "add both attributes")
-                shapes.append(RawShape("cylinder", sp, xyz, rpy, size=(r, ln)))
-            elif tag == "capsule":  # not in the URDF spec, but written by several converters
-                r, ln = _float(geo, "radius", file, sp), _float(geo, "length", file, sp)
-                if r is None or ln is None:
-                    raise InputError.at(file, sp, "capsule needs radius and length", "add both attributes")
-                shapes.append(RawShape("capsule", sp, xyz, rpy, size=(r, ln)))
-            elif tag == "sphere":
-                r = _float(geo, "radius", file, sp)
-                if r is None:
-                    raise InputError.at(file, sp, "sphere needs a radius", "add radius=…")
-                shapes.append(RawShape("sphere", sp, xyz, rpy, size=(r,)))
-            elif tag == "mesh":
-                uri = geo.get("filename")
-                if not uri:
-                    raise InputError.at(file, sp, "mesh without filename", "add filename=…")
-                scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
-                shapes.append(RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale))
-            else:
-                raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere, capsule or mesh")
-        links.append(RawLink(name, place, shapes))
-    joints: list[RawJoint] = []
-    for el in root.findall("joint"):
-        name = el.get("name")
-        if not name:
-            raise InputError.at(file, "<joint>", "a joint has no name", "add name=…")
-        place = f"joint {name!r}"
-        jtype = el.get("type") or ""
-        p, c = el.find("parent"), el.find("child")
-        if p is None or c is None or not p.get("link") or not c.get("link"):
-            raise InputError.at(file, place, "joint needs <parent link=…> and <child link=…>", "add both")
-        xyz, rpy = _origin(el, file, place)
-        ax = el.find("axis")
-        axis = _floats(ax.get("xyz") if ax is not None else None, 3, file, place, "axis", (1.0, 0.0, 0.0))
-        lim = el.find("limit")
-        lower = upper = vel = eff = None
-        if lim is not None:
-            lower = _float(lim, "lower", file, place)
-            upper = _float(lim, "upper", file, place)
-            vel = _float(lim, "velocity", file, place)
-            eff = _float(lim, "effort", file, place)
-            if jtype in ("revolute", "prismatic"):
-                lower = 0.0 if lower is None else lower  # URDF default
-                upper = 0.0 if upper is None else upper
-        mim = el.find("mimic")
-        mj = mult = off = expr = None
-        if mim is not None:
-            mj = mim.get("joint")
-            if not mj:
-                raise InputError.at(file, f"{place}.mimic", "mimic without joint=…", "name the source joint")
-            mult = _float(mim, "multiplier", file, f"{place}.mimic")
-            off = _float(mim, "offset", file, f"{place}.mimic")
-            expr = mim.get("nlFunPos")
-        joints.append(RawJoint(name=name, type=jtype, parent=p.get("link"), child=c.get("link"), place=place,
-                               xyz=xyz, rpy=rpy, axis=axis, lower=lower, upper=upper, velocity=vel, effort=eff,
-                               mimic_joint=mj, multiplier=1.0 if mult is None else mult,
-                               offset=0.0 if off is None else off, expression=expr))
+    links = [_raw_link(el, file) for el in root.findall("link")]
+    joints = [_raw_joint(el, file) for el in root.findall("joint")]
     if not links:
         raise InputError.at(file, "<robot>", "the URDF has no links", "describe the hand's links")
     return RawModel(name=root.get("name") or Path(file).stem, file=Path(file), links=links, joints=joints,
@@ -202,87 +210,121 @@ def parse_srdf(text: str, file: Path) -> Srdf:
     return Srdf(file=Path(file), groups=groups, end_effectors=ees, passive_joints=passive)
 
 
-def srdf_fingers(srdf: Srdf, raw: RawModel, mode: str = "end_effector") -> tuple[list[FingerSpec], list[str]]:
-    """Fingers from SRDF groups (primitives.md §1); returns (fingers, warnings)."""
-    file = srdf.file
-    link_names = {ln.name for ln in raw.links}
-    joint_by_name = {j.name: j for j in raw.joints}
-    parent_joint = {j.child: j for j in raw.joints}
-    child_count: dict[str, int] = {}
-    for j in raw.joints:
-        child_count[j.parent] = child_count.get(j.parent, 0) + 1
-    has_collision = {ln.name: bool(ln.shapes) for ln in raw.links}
+@dataclass(frozen=True)
+class _Tree:
+    """The kinematic tree as the SRDF rules see it: names, parents, branching and collision geometry."""
 
-    def group_links(g: SrdfGroup) -> list[str]:
-        out: list[str] = []
-        for ln in g.links:
-            if ln not in link_names:
-                raise InputError.at(file, f"group {g.name!r}", f"group names unknown link {ln!r}",
-                                    nearest(ln, sorted(link_names)))
-            out.append(ln)
-        for jn in g.joints:
-            if jn not in joint_by_name:
-                raise InputError.at(file, f"group {g.name!r}", f"group names unknown joint {jn!r}",
-                                    nearest(jn, sorted(joint_by_name)))
-            out.append(joint_by_name[jn].child)
-        for base, tip in g.chains:
-            for ln in (base, tip):
-                if ln not in link_names:
-                    raise InputError.at(file, f"group {g.name!r} chain", f"chain names unknown link {ln!r}",
-                                        nearest(ln, sorted(link_names)))
-            chain: list[str] = []
-            cur = tip
-            while cur != base:
-                if cur not in parent_joint:
-                    raise InputError.at(file, f"group {g.name!r} chain", f"{base!r} is not an ancestor of {tip!r}",
-                                        "give a base_link above the tip_link")
-                chain.append(cur)
-                cur = parent_joint[cur].parent
-            out.extend(reversed(chain))
-        return out
+    link_names: frozenset[str]
+    joint_by_name: dict[str, RawJoint]
+    parent_joint: dict[str, RawJoint]  # child link → the joint above it
+    child_count: dict[str, int]  # link → joints below it
+    has_collision: dict[str, bool]
 
-    for g in srdf.groups.values():
-        for sg in g.subgroups:
-            if sg not in srdf.groups:
-                raise InputError.at(file, f"group {g.name!r}", f"subgroup {sg!r} is not defined",
-                                    nearest(sg, sorted(srdf.groups)))
-        group_links(g)  # validates every name even for groups that are not fingers
+    @classmethod
+    def of(cls, raw: RawModel) -> _Tree:
+        """The tree of a raw model."""
+        child_count: dict[str, int] = {}
+        for j in raw.joints:
+            child_count[j.parent] = child_count.get(j.parent, 0) + 1
+        return cls(
+            link_names=frozenset(ln.name for ln in raw.links),
+            joint_by_name={j.name: j for j in raw.joints},
+            parent_joint={j.child: j for j in raw.joints},
+            child_count=child_count,
+            has_collision={ln.name: bool(ln.shapes) for ln in raw.links},
+        )
 
+    def depth(self, ln: str) -> int:
+        """Joints between the root and link `ln`."""
+        d = 0
+        while ln in self.parent_joint:
+            ln = self.parent_joint[ln].parent
+            d += 1
+        return d
+
+
+def _group_links(tree: _Tree, g: SrdfGroup, file: Path) -> list[str]:
+    """The links a group names: its links, its joints' child links and its chains' links, checked."""
+    out: list[str] = []
+    for ln in g.links:
+        if ln not in tree.link_names:
+            raise InputError.at(file, f"group {g.name!r}", f"group names unknown link {ln!r}",
+                                nearest(ln, sorted(tree.link_names)))
+        out.append(ln)
+    for jn in g.joints:
+        if jn not in tree.joint_by_name:
+            raise InputError.at(file, f"group {g.name!r}", f"group names unknown joint {jn!r}",
+                                nearest(jn, sorted(tree.joint_by_name)))
+        out.append(tree.joint_by_name[jn].child)
+    for base, tip in g.chains:
+        for ln in (base, tip):
+            if ln not in tree.link_names:
+                raise InputError.at(file, f"group {g.name!r} chain", f"chain names unknown link {ln!r}",
+                                    nearest(ln, sorted(tree.link_names)))
+        chain: list[str] = []
+        cur = tip
+        while cur != base:
+            if cur not in tree.parent_joint:
+                raise InputError.at(file, f"group {g.name!r} chain", f"{base!r} is not an ancestor of {tip!r}",
+                                    "give a base_link above the tip_link")
+            chain.append(cur)
+            cur = tree.parent_joint[cur].parent
+        out.extend(reversed(chain))
+    return out
+
+
+def _is_finger(tree: _Tree, srdf: Srdf, name: str) -> bool:
+    """A finger group: no subgroups, an unbranched run of links, at least one with collision geometry."""
+    g = srdf.groups[name]
+    if g.subgroups:
+        return False
+    links = _group_links(tree, g, srdf.file)
+    if not links or any(tree.child_count.get(ln, 0) > 1 for ln in links):
+        return False
+    return any(tree.has_collision.get(ln, False) for ln in links)
+
+
+@dataclass(frozen=True)
+class _FingerGroups:
+    """The groups taken as fingers, and a warning when the two candidate rules disagree."""
+
+    names: list[str]
+    warnings: list[str]
+
+
+def _finger_groups(tree: _Tree, srdf: Srdf, mode: str) -> _FingerGroups:
+    """Finger groups among the end effector's subgroups (or all groups, by `mode` or without one)."""
     ee_candidates: list[str] | None = None
     for _name, grp, _parent in srdf.end_effectors:
         if grp in srdf.groups and srdf.groups[grp].subgroups:
             ee_candidates = list(srdf.groups[grp].subgroups)
             break
     all_candidates = list(srdf.groups)
-
-    def is_finger(name: str) -> bool:
-        g = srdf.groups[name]
-        if g.subgroups:
-            return False
-        links = group_links(g)
-        if not links or any(child_count.get(ln, 0) > 1 for ln in links):
-            return False
-        return any(has_collision.get(ln, False) for ln in links)
-
     warnings: list[str] = []
     chosen = all_candidates if (mode == "all" or ee_candidates is None) else ee_candidates
-    fingers_names = [n for n in chosen if is_finger(n)]
+    names = [n for n in chosen if _is_finger(tree, srdf, n)]
     if ee_candidates is not None:
-        other = [n for n in all_candidates if is_finger(n)]
-        if set(other) != set([n for n in ee_candidates if is_finger(n)]):
-            extra = sorted(set(other) ^ {n for n in ee_candidates if is_finger(n)})
+        other = [n for n in all_candidates if _is_finger(tree, srdf, n)]
+        if set(other) != set([n for n in ee_candidates if _is_finger(tree, srdf, n)]):
+            extra = sorted(set(other) ^ {n for n in ee_candidates if _is_finger(tree, srdf, n)})
             warnings.append(f"SRDF finger rules disagree (end_effector group vs all groups) on {extra}; "
                             f"using {'all groups' if mode == 'all' else 'the end_effector group'}")
-    def depth(ln: str) -> int:
-        d = 0
-        while ln in parent_joint:
-            ln = parent_joint[ln].parent
-            d += 1
-        return d
+    return _FingerGroups(names, warnings)
 
+
+def srdf_fingers(srdf: Srdf, raw: RawModel, mode: str = "end_effector") -> tuple[list[FingerSpec], list[str]]:
+    """Fingers from SRDF groups (primitives.md §1); returns (fingers, warnings)."""
+    tree = _Tree.of(raw)
+    for g in srdf.groups.values():
+        for sg in g.subgroups:
+            if sg not in srdf.groups:
+                raise InputError.at(srdf.file, f"group {g.name!r}", f"subgroup {sg!r} is not defined",
+                                    nearest(sg, sorted(srdf.groups)))
+        _group_links(tree, g, srdf.file)  # validates every name even for groups that are not fingers
+    groups = _finger_groups(tree, srdf, mode)
     specs = []
-    for n in fingers_names:
-        links = sorted(dict.fromkeys(group_links(srdf.groups[n])), key=depth)
-        tip = [ln for ln in links if has_collision.get(ln)][-1]
+    for n in groups.names:
+        links = sorted(dict.fromkeys(_group_links(tree, srdf.groups[n], srdf.file)), key=tree.depth)
+        tip = [ln for ln in links if tree.has_collision.get(ln)][-1]
         specs.append(FingerSpec(name=n, tip=tip, place=f"group {n!r}", contact_link=links[-1], links=tuple(links)))
-    return specs, warnings
+    return specs, groups.warnings
