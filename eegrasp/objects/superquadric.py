@@ -215,6 +215,47 @@ class Superquadric:
         inner = _pnorm(au[:, 0], au[:, 1], ps)
         return _pnorm(inner, au[:, 2], qs)
 
+    def support_point_object(self, u_obj: np.ndarray) -> np.ndarray:
+        """The surface point (N,3) whose outward normal is u (object frame): the argmax of u·x.
+
+        Closed form for ε1, ε2 < 2 (strictly convex, smooth): with v = (a1u1, a2u2, a3u3), the
+        normal ∝ (C^(2−ε1)c^(2−ε2)/a1, C^(2−ε1)s^(2−ε2)/a2, S^(2−ε1)/a3) of eq. 8 inverts to
+        c, s = spow(v1/ρ, 1/(2−ε2)), spow(v2/ρ, …), ρ = ‖(v1, v2)‖_(2/(2−ε2)), and C, S likewise
+        from (ρ, v3). Every ratio is ≤ 1 in magnitude, so no power overflows. For ε ≥ 2 the
+        support point of a dense parametric grid is returned.
+        """
+        u = np.atleast_2d(np.asarray(u_obj, dtype=float))
+        e1, e2 = (float(v) for v in self.eps)
+        if e1 >= 2.0 or e2 >= 2.0:
+            pts = self.surface_object(*np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 181),
+                                                   np.linspace(-np.pi, np.pi, 361), indexing="ij"))
+            return pts[np.argmax(u @ pts.T, axis=1)]
+        v = u * self.a
+        p2, p1 = 2.0 - e2, 2.0 - e1
+        rho = _pnorm(np.abs(v[:, 0]), np.abs(v[:, 1]), 2.0 / p2)
+        sig = _pnorm(rho, np.abs(v[:, 2]), 2.0 / p1)
+        rs = np.where(rho > 0, rho, 1.0)
+        ss = np.where(sig > 0, sig, 1.0)
+        cw = np.where(rho > 0, np.abs(v[:, 0]) / rs, 1.0)  # |c_ω|^(2−ε2) and |s_ω|^(2−ε2)
+        sw = np.where(rho > 0, np.abs(v[:, 1]) / rs, 0.0)
+        ce = (rho / ss) ** (e1 / p1)  # C^ε1
+        se = (np.abs(v[:, 2]) / ss) ** (e1 / p1)
+        x = self.a[0] * ce * np.sign(v[:, 0]) * cw ** (e2 / p2)
+        y = self.a[1] * ce * np.sign(v[:, 1]) * sw ** (e2 / p2)
+        z = self.a[2] * np.sign(v[:, 2]) * se
+        return np.stack([x, y, z], axis=1)
+
+    def support_point(self, u_palm: np.ndarray) -> np.ndarray:
+        """Palm-frame surface points (N,3) maximising u·x over the solid, for palm directions u (N,3)."""
+        return self.to_palm(self.support_point_object(np.atleast_2d(np.asarray(u_palm, float)) @ self.rotation))
+
+    def radial_projection(self, p_palm: np.ndarray) -> np.ndarray:
+        """The surface point on the ray from the centre through each palm point (N,3)."""
+        q = self.to_object(p_palm)
+        logF = self._log_terms(q)[3]
+        scale = np.exp(-0.5 * float(self.eps[0]) * logF)  # 1/G, G = F^(ε1/2) homogeneous of degree 1
+        return self.to_palm(q * scale[:, None])
+
     def lowest_z(self) -> float:
         """The lowest palm-frame z of the solid (used to reject poses that cut the palm plane z = 0)."""
         return float(self.position[2] - self.support(np.array([[0.0, 0.0, -1.0]]))[0])

@@ -73,3 +73,24 @@ def contact_jacobians(hand: Any, poses: np.ndarray, fingers: list[Any]) -> tuple
             z = Tc[:3, :3] @ np.asarray(jt.axis, dtype=float)
             J[k, :, i] = z if jt.type == "prismatic" else np.cross(z, p - Tc[:3, 3])
     return pts, J
+
+
+def point_jacobians(hand: Any, poses: np.ndarray, links: list[str], local_points: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray]:
+    """Points (n, 3) and geometric Jacobians J (n, 3, nj) of points fixed in `links` (the touching
+    points of the pad model, in each link's frame), from ONE set of link poses (n_links, 4, 4)."""
+    nj = len(hand.joints)
+    pts = np.empty((len(links), 3))
+    J = np.zeros((len(links), 3, nj))
+    for k, link in enumerate(links):
+        T = poses[hand.link_index[link]]
+        p = T[:3, :3] @ np.asarray(local_points[k], dtype=float) + T[:3, 3]
+        pts[k] = p
+        for i in hand.path_joints(link):
+            jt = hand.joints[i]
+            if jt.type == "fixed":
+                continue
+            Tc = poses[hand.link_index[jt.child]]
+            z = Tc[:3, :3] @ np.asarray(jt.axis, dtype=float)
+            J[k, :, i] = z if jt.type == "prismatic" else np.cross(z, p - Tc[:3, 3])
+    return pts, J

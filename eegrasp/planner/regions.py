@@ -64,6 +64,8 @@ class Region:
     stroke_at_contact: float | None  # fraction of the stroke at first contact (1-actuator fingers)
     sampled_on_surface: int  # how many sampled workspace points lie in the surface band
     note: str  # why the region is empty, or ""
+    links: tuple[str, ...] = ()  # pad model: the link touching at each point (empty: the planning frame)
+    local_points: np.ndarray | None = None  # pad model: (k, 3) the touching point in that link's frame
 
     @property
     def empty(self) -> bool:

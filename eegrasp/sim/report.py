@@ -12,6 +12,7 @@ from eegrasp.sim.scenario import Criteria, ScenarioResult, Timeline
 
 REPORT_SCHEMA = "eegrasp/sim@1"
 CONTACT_FORCE_FLOOR = 1e-3  # N: below this a finger does not count as touching
+LOADED_FRACTION = 0.2  # a finger is "loaded" when its planned torque is ≥ this × the largest one
 
 
 def build_report(
@@ -28,13 +29,55 @@ def build_report(
     mass_source: str,
     gravity_source: str,
     warnings: list[str],
+    finger_actuators: dict[str, tuple[int, ...]] | None = None,
+    pregrasp_distances: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """Assemble the report dictionary (see docs/simulate.md for every field)."""
-    import mujoco
-
     from eegrasp import __version__
 
     release = timeline.approach + timeline.close + timeline.settle
+    return {
+        "schema": REPORT_SCHEMA,
+        "eegrasp": __version__,
+        "plan": str(plan.path),
+        "hand": model.hand,
+        "object": {
+            "name": plan.object_name,
+            "mass_kg": mass,
+            "mass_source": mass_source,
+            "friction": [c.friction for c in plan.contacts] or None,
+        },
+        "held": bool(result.held),
+        "held_under_gravity": bool(result.held_gravity),
+        "criteria": {
+            "max_displacement_m": criteria.max_displacement,
+            "max_rotation_deg": criteria.max_rotation_deg,
+            "measured_from": "object pose when the hold is released",
+        },
+        "gravity": {
+            "vector_m_s2": list(np.asarray(settings.gravity, dtype=float)),
+            "direction": gravity_source,
+            "weight_n": float(np.linalg.norm(result.gravity_force)),
+        },
+        "disturbance": {
+            "force_n": disturbance,
+            "fraction_of_weight": disturbance_fraction,
+            "duration_s": timeline.disturbance,
+            "directions": ["+x", "-x", "+y", "-y", "+z", "-z"],
+        },
+        "release": {"time_s": round(release, 9), "pose_error_m": result.release_pose_error},
+        "phases": _phases(result, release, criteria),
+        "contacts": _contacts(plan, result),
+        "motors": _motors(plan, model, result),
+        "plan_vs_simulation": _comparison(plan, model, result, finger_actuators or {}, pregrasp_distances),
+        "couplings": _couplings(model),
+        "simulation": _simulation(result, settings),
+        "warnings": warnings,
+    }
+
+
+def _phases(result: ScenarioResult, release: float, criteria: Criteria) -> list[dict[str, Any]]:
+    """Per phase: its span, and after release the object's motion and whether it stayed held."""
     phases = []
     for p in result.phases:
         entry: dict[str, Any] = {"name": p.name, "start_s": round(p.start, 9), "end_s": round(p.end, 9)}
@@ -53,7 +96,11 @@ def build_report(
         if p.force is not None:
             entry["force_n"] = list(p.force)
         phases.append(entry)
+    return phases
 
+
+def _contacts(plan: SimPlan, result: ScenarioResult) -> dict[str, Any]:
+    """Simulated contact forces and points per finger, next to the planned ones."""
     planned = {c.finger: c for c in plan.contacts}
     touching = sorted(k for k, v in result.contact_forces.items() if float(np.linalg.norm(v)) > CONTACT_FORCE_FLOOR)
     per_finger = []
@@ -82,7 +129,18 @@ def build_report(
             )
         per_finger.append(row)
     total = sum((v for v in result.contact_forces.values()), np.zeros(3))
+    return {
+        "planned_fingers": sorted(planned),
+        "simulated_fingers": touching,
+        "window": "mean over the last 0.1 s of the gravity phase",
+        "per_finger": per_finger,
+        "simulated_total_force": total,
+        "weight_force": result.gravity_force,
+    }
 
+
+def _motors(plan: SimPlan, model: MjcfModel, result: ScenarioResult) -> dict[str, Any]:
+    """Motor references, positions at release and torques, planned next to simulated."""
     motors: dict[str, Any] = {
         "names": list(model.actuators),
         "stiffness": list(model.stiffness),
@@ -95,66 +153,79 @@ def build_report(
         motors["planned_grasp_delta"] = plan.grasp
     if plan.torque is not None:
         motors["planned_torque"] = plan.torque
+    return motors
 
+
+def _comparison(plan: SimPlan, model: MjcfModel, result: ScenarioResult, finger_actuators: dict[str, tuple[int, ...]],
+                distances: dict[str, float] | None) -> dict[str, Any]:
+    """Per planned finger: where its motor stopped vs its planned contact value, its torque vs the
+    planned one, its contact point vs the planned one; and the hand's penetration at the pre-grasp."""
+    tau_plan = np.zeros(len(model.actuators)) if plan.torque is None else np.asarray(plan.torque, float)
+    loaded_floor = LOADED_FRACTION * float(np.max(np.abs(tau_plan), initial=0.0))
+    rows = []
+    for c in plan.contacts:
+        ids = list(finger_actuators.get(c.finger, ()))
+        planned_q = np.asarray(plan.pregrasp, float)[ids]
+        sim_q = np.asarray(result.motor_positions, float)[ids]
+        tp, ts = tau_plan[ids], np.asarray(result.motor_torques, float)[ids]
+        point = result.contact_points.get(c.finger)
+        loaded = bool(len(ids) and np.max(np.abs(tp)) >= loaded_floor > 0)
+        rows.append({
+            "finger": c.finger,
+            "motors": [model.actuators[i] for i in ids],
+            "planned_contact_motor": planned_q,
+            "simulated_motor_at_release": sim_q,
+            "motor_error_rad": float(np.max(np.abs(sim_q - planned_q), initial=0.0)),
+            "planned_torque": tp,
+            "simulated_torque": ts,
+            "torque_ratio": [float(b / a) if abs(a) > 1e-12 else None for a, b in zip(tp, ts, strict=True)],
+            "loaded": loaded,
+            "point_offset_m": None if point is None else float(np.linalg.norm(point - c.point)),
+            "simulated_links": result.contact_links.get(c.finger, []),
+        })
+    ratios = [r for row in rows if row["loaded"] for r in row["torque_ratio"] if r is not None]
+    offsets = [row["point_offset_m"] for row in rows if row["point_offset_m"] is not None]
+    out: dict[str, Any] = {
+        "per_finger": rows,
+        "max_motor_error_rad": max((row["motor_error_rad"] for row in rows), default=0.0),
+        "max_point_offset_m": max(offsets, default=None),
+        "loaded_torque_ratio_range": [min(ratios), max(ratios)] if ratios else None,
+        "loaded": f"planned torque ≥ {LOADED_FRACTION:g} × the largest planned torque",
+    }
+    if distances is not None:
+        deepest = min(distances.items(), key=lambda kv: kv[1], default=(None, 0.0))
+        out["pregrasp_penetration"] = {
+            "measure": "MuJoCo signed distance of each link's geoms to the object at motors.pregrasp",
+            "max_m": max(0.0, -deepest[1]),
+            "deepest_link": deepest[0] if deepest[1] < 0 else None,
+            "per_link_m": {k: max(0.0, -v) for k, v in sorted(distances.items()) if v < 0},
+        }
+    return out
+
+
+def _couplings(model: MjcfModel) -> dict[str, Any]:
+    """The coupling fits and their largest error."""
     fits = model.coupling_summary()
-    max_fit = max((c["max_fit_error"] for c in fits), default=0.0)
-    held_gravity = result.held_gravity
+    return {"max_fit_error": max((c["max_fit_error"] for c in fits), default=0.0), "joints": fits}
+
+
+def _simulation(result: ScenarioResult, settings: SimSettings) -> dict[str, Any]:
+    """Engine version, step size, effort and solver settings."""
+    import mujoco
+
     return {
-        "schema": REPORT_SCHEMA,
-        "eegrasp": __version__,
-        "plan": str(plan.path),
-        "hand": model.hand,
-        "object": {
-            "name": plan.object_name,
-            "mass_kg": mass,
-            "mass_source": mass_source,
-            "friction": [c.friction for c in plan.contacts] or None,
-        },
-        "held": bool(result.held),
-        "held_under_gravity": bool(held_gravity),
-        "criteria": {
-            "max_displacement_m": criteria.max_displacement,
-            "max_rotation_deg": criteria.max_rotation_deg,
-            "measured_from": "object pose when the hold is released",
-        },
-        "gravity": {
-            "vector_m_s2": list(np.asarray(settings.gravity, dtype=float)),
-            "direction": gravity_source,
-            "weight_n": float(np.linalg.norm(result.gravity_force)),
-        },
-        "disturbance": {
-            "force_n": disturbance,
-            "fraction_of_weight": disturbance_fraction,
-            "duration_s": timeline.disturbance,
-            "directions": ["+x", "-x", "+y", "-y", "+z", "-z"],
-        },
-        "release": {"time_s": round(release, 9), "pose_error_m": result.release_pose_error},
-        "phases": phases,
-        "contacts": {
-            "planned_fingers": sorted(planned),
-            "simulated_fingers": touching,
-            "window": "mean over the last 0.1 s of the gravity phase",
-            "per_finger": per_finger,
-            "simulated_total_force": total,
-            "weight_force": result.gravity_force,
-        },
-        "motors": motors,
-        "couplings": {"max_fit_error": max_fit, "joints": fits},
-        "simulation": {
-            "mujoco": mujoco.__version__,
-            "timestep_s": result.timestep,
-            "steps": result.steps,
-            "simulated_s": result.steps * result.timestep,
-            "wall_time_s": result.wall_time,
-            "compile_time_s": result.compile_time,
-            "realtime_factor": (result.steps * result.timestep) / max(result.wall_time, 1e-9),
-            "integrator": settings.integrator,
-            "cone": settings.cone,
-            "impratio": settings.impratio,
-            "contact_solref": list(settings.contact_solref),
-            "contact_solimp": list(settings.contact_solimp),
-            "pad_torsion_m": settings.pad_torsion,
-            "motor_bandwidth_rad_s": settings.motor_bandwidth,
-        },
-        "warnings": warnings,
+        "mujoco": mujoco.__version__,
+        "timestep_s": result.timestep,
+        "steps": result.steps,
+        "simulated_s": result.steps * result.timestep,
+        "wall_time_s": result.wall_time,
+        "compile_time_s": result.compile_time,
+        "realtime_factor": (result.steps * result.timestep) / max(result.wall_time, 1e-9),
+        "integrator": settings.integrator,
+        "cone": settings.cone,
+        "impratio": settings.impratio,
+        "contact_solref": list(settings.contact_solref),
+        "contact_solimp": list(settings.contact_solimp),
+        "pad_torsion_m": settings.pad_torsion,
+        "motor_bandwidth_rad_s": settings.motor_bandwidth,
     }

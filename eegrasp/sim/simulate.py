@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from eegrasp.errors import InputError
+from eegrasp.sim.clearance import link_distances
 from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf, with_keyframe
 from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object_mass
 from eegrasp.sim.report import build_report
@@ -113,6 +114,7 @@ def simulate_plan(
     timeline = opt.timeline
     criteria = Criteria(opt.max_displacement, opt.max_rotation_deg)
     disturbance = opt.disturbance_fraction * mass * float(np.linalg.norm(g))
+    distances = link_distances(model, refs.pregrasp)
     result = run_scenario(model, refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress)
     report = build_report(
         plan=plan,
@@ -127,6 +129,8 @@ def simulate_plan(
         mass_source=mass_source,
         gravity_source=g_source,
         warnings=warnings,
+        finger_actuators={f.name: tuple(int(i) for i in f.actuator_ids) for f in hand.fingers},
+        pregrasp_distances=distances,
     )
     report["profile"] = str(profile)
     scene = with_keyframe(model.xml, "grasp", result.qpos_at_release, result.ctrl_final)

@@ -1,0 +1,251 @@
+"""Contact regions of the pad model (`--contact-point pad`, the default): first touch of each finger's
+collision geometry, not of its planning frame (issue #11).
+
+A closing finger stops when any of the solids its own motors move — pad, distal, middle or proximal
+phalanx — first meets the object. That first touch is the finger's contact: the point on the object
+surface (the superquadric's normal there), the link that touches and the touching point in that
+link's frame (for the contact Jacobian). When the first solid to touch is not the fingertip link,
+the contact is *modelled on that phalanx* (the finger's force acts there) and the plan says so.
+
+1-actuator fingers: the sweep (the workspace's samples, open → closed) is screened with each shape's
+bounding-box bound; candidate samples are evaluated in order until the first touching one, and the
+touch is refined on the motor value (touch.refine_segments). Multi-actuator fingers: sampled
+configurations whose geometry lies within the surface band are kept, each moved back along its
+straight path from the open configuration to where that path first touches (so every kept point is
+a touch reached from outside, with no penetration).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from eegrasp.planner.regions import SURFACE_TOL, Crossing, Region
+from eegrasp.planner.touch import (
+    Geometry,
+    Segment,
+    Touch,
+    build_geometry,
+    evaluate_segments,
+    feature_values,
+    refine_segments,
+    shape_bounds,
+    touch_at,
+)
+from eegrasp.planner.workspace import Workspace, disjoint_groups, open_configuration
+
+CHUNK = 12  # sweep samples evaluated per batch while looking for the first touch
+PATH_STEPS = 8
+
+
+@dataclass(frozen=True)
+class HandGeometry:
+    """The solids each finger's own motors move, as one geometry (shapes indexed per finger)."""
+
+    geom: Geometry
+    shapes: dict[str, np.ndarray]  # finger → indices of its shapes in geom
+
+
+def moving_links(hand: Any, finger: Any) -> tuple[str, ...]:
+    """The finger's links moved by its own actuators (a coupled or actuated joint on their path)."""
+    acts = {hand.actuators[i] for i in finger.actuator_ids}
+    out = []
+    for link in finger.links:
+        path = hand.path_joints(link)
+        if any(hand.mimic_root(hand.joints[i].name) in acts for i in path):
+            out.append(link)
+    return tuple(out)
+
+
+_CACHE: dict[int, tuple[Any, HandGeometry]] = {}
+
+
+def hand_geometry(hand: Any) -> HandGeometry:
+    """Touch geometry of every finger (built once per hand)."""
+    hit = _CACHE.get(id(hand))
+    if hit is not None and hit[0] is hand:
+        return hit[1]
+    links: list[str] = []
+    owner: list[str] = []
+    for f in hand.fingers:
+        mine = moving_links(hand, f) or (f.tip,)
+        links += mine
+        owner += [f.name] * len(mine)
+    geom = build_geometry(hand, links)
+    by_link_pos = [owner[i] for i, n in enumerate(links) if (hand.collision or {}).get(n)]
+    shape_owner = np.array([by_link_pos[li] for li in geom.shape_link], dtype=object)
+    out = HandGeometry(geom, {f.name: np.flatnonzero(shape_owner == f.name) for f in hand.fingers})
+    _CACHE.clear()
+    _CACHE[id(hand)] = (hand, out)
+    return out
+
+
+def _region(finger: str, touches: list[tuple[np.ndarray, Touch]], crossings: tuple[Crossing, ...],
+            stroke: float | None, sampled: int, na: int, note: str = "") -> Region:
+    """A Region carrying the touch data (object points, links, link-frame points)."""
+    if not touches:
+        return Region(finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), crossings, stroke, sampled, note)
+    return Region(finger, np.array([t.object_point for _, t in touches]), np.array([q for q, _ in touches]),
+                  np.array([t.value for _, t in touches]), crossings, stroke, sampled, note,
+                  tuple(t.link for _, t in touches), np.array([t.local_point for _, t in touches]))
+
+
+def _sweep_poses(hand: Any, sweeps: list[Workspace]) -> tuple[np.ndarray, dict[str, slice]]:
+    """Link poses of every sweep sample, fingers with disjoint actuators sharing rows: ONE FK call."""
+    fingers = {f.name: f for f in hand.fingers}
+    by_ws = {w.finger: w for w in sweeps}
+    n = len(sweeps[0].qa)
+    q0 = open_configuration(hand)
+    rows, where = [], {}
+    for gi, group in enumerate(disjoint_groups([fingers[w.finger] for w in sweeps])):
+        combined = np.repeat(q0[None, :], n, axis=0)
+        for f in group:
+            ids = list(f.actuator_ids)
+            combined[:, ids] = by_ws[f.name].qa[:, ids]
+            where[f.name] = slice(gi * n, (gi + 1) * n)
+        rows.append(combined)
+    return np.asarray(hand.fk(np.concatenate(rows)), dtype=float), where
+
+
+def _first_touches(hg: HandGeometry, poses: np.ndarray, where: dict[str, slice], sq: Any
+                   ) -> tuple[dict[str, np.ndarray], dict[str, tuple[int, Touch | None]]]:
+    """Per finger: values along its sweep (bounds where not evaluated) and its first touching sample
+    (index, contact), −1 when none. Candidates are evaluated in order, CHUNK at a time, all fingers
+    in one feature evaluation per chunk."""
+    geom = hg.geom
+    bounds = shape_bounds(geom, poses, sq)
+    values: dict[str, np.ndarray] = {}
+    cand: dict[str, np.ndarray] = {}
+    for name, sl in where.items():
+        values[name] = bounds[sl][:, hg.shapes[name]].min(axis=1)
+        cand[name] = np.flatnonzero(values[name] <= 0.0)
+    found: dict[str, tuple[int, Touch | None]] = {}
+    pos = {name: 0 for name in where}
+    while True:
+        todo = [nm for nm in where if nm not in found and pos[nm] < len(cand[nm])]
+        if not todo:
+            break
+        need = np.full(bounds.shape, np.inf)
+        picks = {}
+        for nm in todo:
+            rows = cand[nm][pos[nm] : pos[nm] + CHUNK] + where[nm].start
+            picks[nm] = rows
+            need[np.ix_(rows, hg.shapes[nm])] = bounds[np.ix_(rows, hg.shapes[nm])]
+            pos[nm] += CHUNK
+        allrows = np.unique(np.concatenate(list(picks.values())))
+        vals, best = feature_values(geom, poses[allrows], sq, need[allrows])
+        index = {int(r): i for i, r in enumerate(allrows)}
+        for nm, rows in picks.items():
+            v = np.array([vals[index[int(r)], hg.shapes[nm]].min() for r in rows])
+            values[nm][rows - where[nm].start] = v
+            hit = np.flatnonzero(v <= 0.0)
+            if len(hit):
+                r = int(rows[hit[0]])
+                found[nm] = (r - where[nm].start, touch_at(geom, poses[allrows], index[r], vals, best, sq,
+                                                           hg.shapes[nm]))
+    for nm in where:
+        found.setdefault(nm, (-1, None))
+    return values, found
+
+
+def sweep_regions(hand: Any, sweeps: list[Workspace], sq: Any, gap: float) -> dict[str, Region]:
+    """Regions of 1-actuator fingers: the first touch of each finger's geometry along its sweep."""
+    if not sweeps:
+        return {}
+    hg = hand_geometry(hand)
+    na = hand.n_actuators
+    poses, where = _sweep_poses(hand, sweeps)
+    values, found = _first_touches(hg, poses, where, sq)
+    out: dict[str, Region] = {}
+    segs: dict[str, Segment] = {}
+    for w in sweeps:
+        v = values[w.finger]
+        sampled = int(np.count_nonzero((v >= -gap) & (v <= SURFACE_TOL)))
+        k, t = found[w.finger]
+        if k < 0:
+            d = _closest(hg, w.finger, poses[where[w.finger]], sq)
+            out[w.finger] = _region(w.finger, [], (), None, sampled, na,
+                                    f"closest approach {d * 1e3:.1f} mm from the surface")
+        elif k == 0:
+            assert t is not None
+            if t.value >= -gap:
+                out[w.finger] = _region(w.finger, [(w.qa[0].copy(), t)], (), 0.0, sampled, na)
+            else:
+                out[w.finger] = _region(w.finger, [], (), None, sampled, na, "inside the object at the open pose")
+        else:
+            segs[w.finger] = Segment(w.actuator_ids, hg.shapes[w.finger], w.qa[k - 1].copy(), w.qa[k].copy(),
+                                     0.0, 1.0, float(v[k - 1]), float(v[k]), t)
+            out[w.finger] = _region(w.finger, [], (), None, sampled, na)
+    refine_segments(hand, hg.geom, list(segs.values()), sq, open_configuration(hand))
+    by_ws = {w.finger: w for w in sweeps}
+    for name, seg in segs.items():
+        (aid,) = by_ws[name].actuator_ids
+        qa = by_ws[name].qa
+        start, end = float(qa[0, aid]), float(qa[-1, aid])
+        q = seg.config(np.array([seg.b]))[0]
+        assert seg.touch is not None
+        cross = (Crossing(float(q[aid]), seg.touch.object_point.copy(), True),)
+        out[name] = _region(name, [(q, seg.touch)], cross, (float(q[aid]) - start) / (end - start),
+                            out[name].sampled_on_surface, na)
+    return out
+
+
+def _closest(hg: HandGeometry, finger: str, poses: np.ndarray, sq: Any) -> float:
+    """Distance of the finger's geometry at the sample of smallest bound (evaluated exactly)."""
+    b = shape_bounds(hg.geom, poses, sq)[:, hg.shapes[finger]].min(axis=1)
+    k = int(np.argmin(b))
+    force = np.full((1, hg.geom.n_shapes), np.inf)
+    force[0, hg.shapes[finger]] = -1.0
+    vals, _ = feature_values(hg.geom, poses[k : k + 1], sq, force)
+    return float(vals[0, hg.shapes[finger]].min())
+
+
+def path_regions(hand: Any, ws: Workspace, sq: Any, gap: float) -> Region:
+    """Region of a multi-actuator finger: band samples moved back to their path's first touch."""
+    hg = hand_geometry(hand)
+    mine = hg.shapes[ws.finger]
+    na = hand.n_actuators
+    poses = np.asarray(hand.fk(ws.qa), dtype=float)
+    bounds = np.full((len(ws.qa), hg.geom.n_shapes), np.inf)
+    bounds[:, mine] = shape_bounds(hg.geom, poses, sq)[:, mine]
+    values = bounds[:, mine].min(axis=1)
+    live = np.flatnonzero(values <= gap)
+    if len(live):
+        force = np.where(np.isfinite(bounds[live]), np.minimum(bounds[live], 0.0) - 1.0, np.inf)
+        vals, _ = feature_values(hg.geom, poses[live], sq, force)
+        values[live] = vals[:, mine].min(axis=1)
+    band = np.flatnonzero((values >= -gap) & (values <= SURFACE_TOL))
+    if len(band) == 0:
+        note = (f"closest approach {np.min(values) * 1e3:.1f} mm from the surface" if np.min(values) > 0
+                else "every sampled surface point lies behind the object")
+        return _region(ws.finger, [], (), None, 0, na, note)
+    q0 = open_configuration(hand)
+    steps = np.arange(0, PATH_STEPS + 1) / PATH_STEPS
+    probe = [Segment(ws.actuator_ids, mine, q0, ws.qa[c].copy(), 0.0, 1.0, 1.0, -1.0) for c in band]
+    pv, touch = evaluate_segments(hand, hg.geom, probe, np.tile(steps, (len(band), 1)), sq, q0)
+    segs = []
+    for i, g in enumerate(probe):
+        if not pv[i, 0] > 0:
+            continue  # touching at the open configuration already: no path from outside
+        hits = np.flatnonzero(pv[i] <= 0.0)
+        j = int(hits[0]) if len(hits) else PATH_STEPS  # grazing within the tolerance: the sample itself
+        g.a, g.b = float(steps[j - 1]), float(steps[j])
+        g.va, g.vb = float(pv[i, j - 1]), float(pv[i, j])
+        g.touch = touch(i, j)
+        segs.append(g)
+    refine_segments(hand, hg.geom, segs, sq, q0)
+    touches = [(g.config(np.array([g.b]))[0], g.touch) for g in segs if g.touch is not None and g.vb <= SURFACE_TOL]
+    note = "" if touches else "every sampled surface point lies behind the object"
+    return _region(ws.finger, touches, (), None, len(band), na, note)
+
+
+def pad_contact_regions(hand: Any, workspaces: tuple[Workspace, ...], sq: Any, gap: float) -> tuple[Region, ...]:
+    """ℛ (eq. 12) of the pad model: one region per workspace, in the hand's finger order."""
+    sweeps = [w for w in workspaces if len(w.actuator_ids) == 1]
+    out = sweep_regions(hand, sweeps, sq, gap)
+    for w in workspaces:
+        if w.finger not in out:
+            out[w.finger] = path_regions(hand, w, sq, gap)
+    return tuple(out[w.finger] for w in workspaces)

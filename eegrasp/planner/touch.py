@@ -1,0 +1,469 @@
+"""Where the hand's collision geometry first touches a superquadric (issue #11).
+
+The paper places a fingertip's *planning point* (a frame) on the object. A real finger stops where
+its collision solids (pad, phalanges) first meet the object, earlier than its frame would cross the
+surface. This module answers, batched over many configurations: how far is a set of links' geometry
+from the object (positive: separated, ≤ 0: touching or inside), and where is the contact.
+
+Every collision shape is reduced to *features*, each with a value that is zero exactly when the
+feature touches the object and negative only when the shapes overlap:
+
+- **points** on the shape's surface (box vertices and edge samples every `EDGE_STEP`, cylinder rims
+  and side lines every `RIM_POINTS`-th of a turn, sphere and mesh-hull samples): the object's radial
+  distance d (superquadric.radial_distance, exact zero set, negative inside);
+- **faces** (box faces, cylinder caps), exact: the object's support point x* in the direction into
+  the face (closed form, `Superquadric.support_point`) lies over the face and at signed height
+  `gap = m·(x* − c)` above its plane; `gap` is then the exact distance between face and object
+  (≥ 0) or an overlap certificate (< 0). A box face touching a curved object is found to ~1e-15 m.
+- **sphere support**: the sphere's point `s − r n` toward the object (n the object's normal at the
+  radial projection of s): exact for a sphere on a flat face.
+
+A shape whose oriented bounding box is separated from the object (a separating plane among the
+box's face normals and the centre direction, tested with the object's support function) is not
+evaluated: its features take that positive lower bound instead. The first touch along a path of
+configurations is refined on the path parameter to |value| ≤ `TOUCH_TOL` by bracketed secant
+steps, one FK batch per step for all paths.
+
+Sampling error: an edge or side line touching a curved object between samples is found late by at
+most κh²/8 (κ the object's curvature, h the sample step): < 0.02 mm for HERI II's pads on the
+shipped objects; a cylinder's side by r(1 − cos(π/RIM_POINTS)) = 0.04 mm at r = 11.2 mm.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+EDGE_STEP = 0.004  # m between samples along box edges and cylinder side lines
+RIM_POINTS = 24  # samples around a cylinder rim
+SPHERE_POINTS = 64  # Fibonacci samples on a sphere (plus its support point toward the object)
+MESH_POINTS = 200  # hull vertices kept per mesh
+TOUCH_TOL = 1e-8  # m: |value| at a refined first touch
+STEPS = np.array([-1e-2, -1e-3, -1e-4, 0.0, 1e-4, 1e-3, 1e-2])  # probe offsets (fractions of the bracket)
+
+
+# --------------------------------------------------------------------------------- geometry
+@dataclass(frozen=True)
+class Geometry:
+    """The collision solids of some links as features, each owned by one link, in link frames."""
+
+    links: tuple[str, ...]
+    link_ids: np.ndarray  # (L,) indices into hand.links (FK outputs)
+    points: np.ndarray  # (P, 3) surface samples
+    point_shape: np.ndarray  # (P,)
+    face_centre: np.ndarray  # (F, 3)
+    face_normal: np.ndarray  # (F, 3) outward
+    face_axes: np.ndarray  # (F, 2, 3) in-plane unit axes
+    face_half: np.ndarray  # (F, 2) half extents (a disk: radius, radius)
+    face_disk: np.ndarray  # (F,) bool
+    face_depth: np.ndarray  # (F,) thickness of the solid behind the face
+    face_shape: np.ndarray  # (F,)
+    sphere_centre: np.ndarray  # (S, 3)
+    sphere_radius: np.ndarray  # (S,)
+    sphere_shape: np.ndarray  # (S,)
+    box_centre: np.ndarray  # (B, 3) bounding box of each shape
+    box_axes: np.ndarray  # (B, 3, 3) rows: unit axes
+    box_half: np.ndarray  # (B, 3)
+    shape_link: np.ndarray  # (B,) index into links
+
+    @property
+    def n_shapes(self) -> int:
+        """Number of collision shapes."""
+        return len(self.shape_link)
+
+
+def _box_points(h: np.ndarray) -> np.ndarray:
+    """Vertices and edge samples of an origin-centred box of half extents h."""
+    out = [np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float) * h]
+    for k in range(3):
+        n = max(2, math.ceil(2 * h[k] / EDGE_STEP) + 1)
+        t = np.linspace(-h[k], h[k], n)[1:-1]
+        i, j = (k + 1) % 3, (k + 2) % 3
+        for si in (-1, 1):
+            for sj in (-1, 1):
+                e = np.zeros((len(t), 3))
+                e[:, k], e[:, i], e[:, j] = t, si * h[i], sj * h[j]
+                out.append(e)
+    return np.vstack(out)
+
+
+def _box_faces(h: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, float]]:
+    """The six faces of a box: (centre, normal, axes (2,3), half extents (2,), disk?, depth)."""
+    faces = []
+    for k in range(3):
+        i, j = (k + 1) % 3, (k + 2) % 3
+        for s in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[k] = s
+            faces.append((n * h[k], n, np.eye(3)[[i, j]], np.array([h[i], h[j]]), False, 2 * h[k]))
+    return faces
+
+
+def _cylinder_points(r: float, length: float) -> np.ndarray:
+    """Rims and side lines of a z-axis cylinder."""
+    th = 2 * np.pi * np.arange(RIM_POINTS) / RIM_POINTS
+    n = max(2, math.ceil(length / EDGE_STEP) + 1)
+    z = np.linspace(-length / 2, length / 2, n)
+    Z, T = np.meshgrid(z, th, indexing="ij")
+    return np.stack([r * np.cos(T.ravel()), r * np.sin(T.ravel()), Z.ravel()], axis=1)
+
+
+def _fibonacci(r: float, n: int) -> np.ndarray:
+    """n nearly uniform points on a sphere of radius r (Fibonacci lattice, poles included)."""
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    s = np.sqrt(1 - z * z)
+    pts = np.stack([s * np.cos(phi), s * np.sin(phi), z], axis=1)
+    return r * np.vstack([pts, np.eye(3), -np.eye(3)])
+
+
+def _shape_parts(shape: Any) -> tuple[np.ndarray, list, list, np.ndarray, np.ndarray]:
+    """(points, faces, spheres, bbox centre, bbox half) of one shape in its own frame."""
+    kind = shape.kind
+    if kind == "box":
+        h = np.asarray(shape.size, float) / 2.0
+        return _box_points(h), _box_faces(h), [], np.zeros(3), h
+    if kind == "cylinder":
+        r, length = float(shape.size[0]), float(shape.size[1])
+        caps = [(np.array([0, 0, s * length / 2]), np.array([0, 0, s]), np.eye(3)[:2], np.array([r, r]), True, length)
+                for s in (-1.0, 1.0)]
+        return _cylinder_points(r, length), caps, [], np.zeros(3), np.array([r, r, length / 2])
+    if kind == "sphere":
+        r = float(shape.size[0])
+        return _fibonacci(r, SPHERE_POINTS), [], [(np.zeros(3), r)], np.zeros(3), np.full(3, r)
+    v = np.asarray(shape.vertices, float)
+    try:
+        from scipy.spatial import ConvexHull
+
+        v = v[ConvexHull(v).vertices]
+    except Exception:  # flat or degenerate mesh: keep its vertices
+        pass
+    v = v[:: max(1, len(v) // MESH_POINTS)]
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    return v, [], [], (lo + hi) / 2, (hi - lo) / 2 + 1e-9
+
+
+def build_geometry(hand: Any, links: Sequence[str]) -> Geometry:
+    """Features of every collision shape of `links` (links without geometry are skipped)."""
+    names: list[str] = []
+    pts, pshape, faces, spheres, boxes = [], [], [], [], []
+    n_shapes = 0
+    for link in links:
+        shapes = (hand.collision or {}).get(link) or ()
+        if not shapes:
+            continue
+        names.append(link)
+        for s in shapes:
+            o = np.asarray(s.origin, float)
+            R, t = o[:3, :3], o[:3, 3]
+            p, fs, sps, bc, bh = _shape_parts(s)
+            pts.append(p @ R.T + t)
+            pshape.append(np.full(len(p), n_shapes))
+            for c, n, ax, half, disk, depth in fs:
+                faces.append((R @ c + t, R @ n, ax @ R.T, half, disk, depth, n_shapes))
+            for c, r in sps:
+                spheres.append((R @ c + t, r, n_shapes))
+            boxes.append((R @ bc + t, R.T, bh, len(names) - 1))
+            n_shapes += 1
+    z3 = np.zeros((0, 3))
+    return Geometry(
+        links=tuple(names), link_ids=np.array([hand.link_index[n] for n in names], dtype=int),
+        points=np.vstack(pts) if pts else z3, point_shape=np.concatenate(pshape) if pshape else np.zeros(0, int),
+        face_centre=np.array([f[0] for f in faces]).reshape(-1, 3),
+        face_normal=np.array([f[1] for f in faces]).reshape(-1, 3),
+        face_axes=np.array([f[2] for f in faces]).reshape(-1, 2, 3),
+        face_half=np.array([f[3] for f in faces]).reshape(-1, 2),
+        face_disk=np.array([f[4] for f in faces], dtype=bool),
+        face_depth=np.array([f[5] for f in faces], dtype=float),
+        face_shape=np.array([f[6] for f in faces], dtype=int),
+        sphere_centre=np.array([s[0] for s in spheres]).reshape(-1, 3),
+        sphere_radius=np.array([s[1] for s in spheres], dtype=float),
+        sphere_shape=np.array([s[2] for s in spheres], dtype=int),
+        box_centre=np.array([b[0] for b in boxes]).reshape(-1, 3),
+        box_axes=np.array([b[1] for b in boxes]).reshape(-1, 3, 3),
+        box_half=np.array([b[2] for b in boxes]).reshape(-1, 3),
+        shape_link=np.array([b[3] for b in boxes], dtype=int),
+    )
+
+
+# ------------------------------------------------------------------------------ evaluation
+@dataclass(frozen=True)
+class Touch:
+    """The nearest feature of some geometry at one configuration, and the contact it makes."""
+
+    value: float  # m: > 0 separated (a distance or a lower bound), ≤ 0 touching / inside
+    link: str  # the link the feature belongs to
+    object_point: np.ndarray  # (3,) palm frame, on the object surface
+    local_point: np.ndarray  # (3,) the touching point of the link, in the link frame
+
+
+def _shape_poses(geom: Geometry, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation (N, L, 3, 3) and translation (N, L, 3) of each geometry link."""
+    T = poses[:, geom.link_ids]
+    return T[..., :3, :3], T[..., :3, 3]
+
+
+def shape_bounds(geom: Geometry, poses: np.ndarray, sq: Any) -> np.ndarray:
+    """(N, B) lower bounds on each shape's distance to the object (≤ 0: may touch)."""
+    R, t = _shape_poses(geom, poses)
+    Rl, tl = R[:, geom.shape_link], t[:, geom.shape_link]  # (N, B, ...)
+    c = np.einsum("nbij,bj->nbi", Rl, geom.box_centre) + tl
+    axes = np.einsum("nbij,bkj->nbki", Rl, geom.box_axes)  # (N, B, 3, 3) world axes as rows
+    rel = c - sq.center
+    nrm = np.linalg.norm(rel, axis=-1, keepdims=True)
+    radial = rel / np.where(nrm > 0, nrm, 1.0)
+    normal = sq.normals(sq.radial_projection(c.reshape(-1, 3))).reshape(c.shape)
+    dirs = np.concatenate([axes, -axes, radial[:, :, None, :], normal[:, :, None, :]], axis=2)  # (N, B, 8, 3)
+    ext = np.einsum("nbdk,bk->nbd", np.abs(np.einsum("nbdi,nbki->nbdk", dirs, axes)), geom.box_half)
+    h = sq.support(dirs.reshape(-1, 3)).reshape(dirs.shape[:3])
+    gap = np.einsum("nbdi,nbi->nbd", dirs, rel) - ext - h
+    return gap.max(axis=2)
+
+
+def _face_values(geom: Geometry, Rf: np.ndarray, tf: np.ndarray, sq: Any, faces: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Values (M,), object points and face points (palm) of faces `faces` (M,) at link poses (M, ...)."""
+    c = np.einsum("mij,mj->mi", Rf, geom.face_centre[faces]) + tf
+    m = np.einsum("mij,mj->mi", Rf, geom.face_normal[faces])
+    ax = np.einsum("mij,mkj->mki", Rf, geom.face_axes[faces])
+    x = sq.support_point(-m)
+    gap = np.einsum("mi,mi->m", m, x - c)
+    uv = np.einsum("mki,mi->mk", ax, x - c)
+    half = geom.face_half[faces]
+    over = np.where(geom.face_disk[faces], np.hypot(uv[:, 0], uv[:, 1]) <= half[:, 0] * (1 + 1e-12),
+                    np.all(np.abs(uv) <= half * (1 + 1e-12), axis=1))
+    valid = over & (gap >= -geom.face_depth[faces])
+    return np.where(valid, gap, np.inf), x, x - gap[:, None] * m
+
+
+def _run_min(rows: np.ndarray, shapes: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                             np.ndarray]:
+    """Min and argmin of v over runs of equal (row, shape) — pairs come row-major, shapes contiguous."""
+    start = np.flatnonzero(np.r_[True, (rows[1:] != rows[:-1]) | (shapes[1:] != shapes[:-1])])
+    mins = np.minimum.reduceat(v, start)
+    run = np.repeat(np.arange(len(start)), np.diff(np.r_[start, len(v)]))
+    idx = np.where(v == mins[run], np.arange(len(v)), len(v))
+    arg = np.minimum.reduceat(idx, start)
+    return rows[start], shapes[start], mins, arg
+
+
+def feature_values(geom: Geometry, poses: np.ndarray, sq: Any, bounds: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, dict[str, Any]]:
+    """(N, B) value of each shape at each configuration (min over its features) and the argmin data.
+
+    Shapes whose bound is positive keep the bound (they are certainly apart); the others are
+    evaluated feature by feature, all pairs of a kind in one vectorised pass. The second result
+    lets `touch_at` recover the contact.
+    """
+    if bounds is None:
+        bounds = shape_bounds(geom, poses, sq)
+    N, B = bounds.shape
+    R, t = _shape_poses(geom, poses)
+    vals = bounds.copy()
+    live = bounds <= 0.0
+    best: dict[str, Any] = {"kind": np.full((N, B), -1), "world": np.zeros((N, B, 3)), "obj": np.zeros((N, B, 3))}
+    if not live.any():
+        return vals, best
+    vals[live] = np.inf
+
+    def take(rows: np.ndarray, shp: np.ndarray, v: np.ndarray, world: np.ndarray, obj: np.ndarray | None,
+             kind: int) -> None:
+        r, b, m, arg = _run_min(rows, shp, v)
+        better = m < vals[r, b]
+        r, b, arg = r[better], b[better], arg[better]
+        vals[r, b] = m[better]
+        best["kind"][r, b] = kind
+        best["world"][r, b] = world[arg]
+        if obj is not None:
+            best["obj"][r, b] = obj[arg]
+
+    rows, pk = np.nonzero(live[:, geom.point_shape])
+    if len(rows):
+        li = geom.shape_link[geom.point_shape[pk]]
+        w = np.einsum("mij,mj->mi", R[rows, li], geom.points[pk]) + t[rows, li]
+        take(rows, geom.point_shape[pk], sq.radial_distance(w), w, None, 0)
+    rows, fk = np.nonzero(live[:, geom.face_shape])
+    if len(rows):
+        li = geom.shape_link[geom.face_shape[fk]]
+        v, x, w = _face_values(geom, R[rows, li], t[rows, li], sq, fk)
+        take(rows, geom.face_shape[fk], v, w, x, 1)
+    rows, sk = np.nonzero(live[:, geom.sphere_shape])
+    if len(rows):
+        li = geom.shape_link[geom.sphere_shape[sk]]
+        c = np.einsum("mij,mj->mi", R[rows, li], geom.sphere_centre[sk]) + t[rows, li]
+        w = c - geom.sphere_radius[sk][:, None] * sq.normals(sq.radial_projection(c))
+        take(rows, geom.sphere_shape[sk], sq.radial_distance(w), w, None, 0)
+    return vals, best
+
+
+def _link_features(geom: Geometry, poses: np.ndarray, row: int, link: int, sq: Any
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every feature of one link at one row: values (K,), link-side points and object points (K, 3)."""
+    T = poses[row, geom.link_ids[link]]
+    R, t = T[:3, :3], T[:3, 3]
+    shapes = np.flatnonzero(geom.shape_link == link)
+    vals, pad, obj = [], [], []
+    pk = np.flatnonzero(np.isin(geom.point_shape, shapes))
+    if len(pk):
+        w = geom.points[pk] @ R.T + t
+        vals.append(sq.radial_distance(w))
+        pad.append(w)
+        obj.append(sq.radial_projection(w))
+    fk = np.flatnonzero(np.isin(geom.face_shape, shapes))
+    if len(fk):
+        v, x, w = _face_values(geom, np.repeat(R[None], len(fk), 0), np.repeat(t[None], len(fk), 0), sq, fk)
+        vals.append(v)
+        pad.append(w)
+        obj.append(x)
+    sk = np.flatnonzero(np.isin(geom.sphere_shape, shapes))
+    if len(sk):
+        c = geom.sphere_centre[sk] @ R.T + t
+        w = c - geom.sphere_radius[sk][:, None] * sq.normals(sq.radial_projection(c))
+        vals.append(sq.radial_distance(w))
+        pad.append(w)
+        obj.append(sq.radial_projection(w))
+    return np.concatenate(vals), np.vstack(pad), np.vstack(obj)
+
+
+PATCH_TOL = 2e-5  # m: features within this of the deepest one form the contact patch
+
+
+def touch_at(geom: Geometry, poses: np.ndarray, row: int, vals: np.ndarray, best: dict[str, Any],
+             sq: Any, shapes: np.ndarray | None = None) -> Touch:
+    """The contact of the nearest shape (among `shapes`, default all) at one row.
+
+    A flat pad on a flat or straight stretch of the object touches along a patch or a line, not
+    at a point: every feature of the touching link within PATCH_TOL of the deepest one belongs to
+    the patch, and the contact is its centroid (projected onto the surface; the resultant of a
+    uniform pressure), which is where a physical engine's contact points average out too.
+    """
+    cand = np.arange(geom.n_shapes) if shapes is None else shapes
+    b = int(cand[np.argmin(vals[row, cand])])
+    link = int(geom.shape_link[b])
+    T = poses[row, geom.link_ids[link]]
+    if int(best["kind"][row, b]) < 0:  # never evaluated (apart): the shape's centre direction
+        world = T[:3, :3] @ geom.box_centre[b] + T[:3, 3]
+        obj = sq.radial_projection(world[None, :])[0]
+        return Touch(float(vals[row, b]), geom.links[link], obj, T[:3, :3].T @ (world - T[:3, 3]))
+    v, pad, obj = _link_features(geom, poses, row, link, sq)
+    patch = v <= float(vals[row, b]) + PATCH_TOL
+    o = sq.radial_projection(obj[patch].mean(axis=0)[None, :])[0]
+    w = pad[patch].mean(axis=0)
+    return Touch(float(vals[row, b]), geom.links[link], o, T[:3, :3].T @ (w - T[:3, 3]))
+
+
+# ------------------------------------------------------------------------------ first touch
+@dataclass
+class Segment:
+    """A path piece for one finger: its actuators move from `qa` (s = 0) to `qb` (s = 1), and its
+    shapes (indices into the shared geometry) first touch the object in the bracket [a, b]."""
+
+    actuators: tuple[int, ...]
+    shapes: np.ndarray
+    qa: np.ndarray
+    qb: np.ndarray
+    a: float
+    b: float
+    va: float  # value at a (> 0)
+    vb: float  # value at b (≤ 0)
+    touch: Touch | None = None  # the contact at b
+    hist: list[tuple[float, float]] = field(default_factory=list)
+
+    def config(self, s: np.ndarray) -> np.ndarray:
+        """Actuator vectors (len(s), na) of this segment's finger at path parameters s."""
+        return self.qa[None, :] + np.asarray(s, float)[:, None] * (self.qb - self.qa)[None, :]
+
+    def guess(self) -> float:
+        """Next estimate of the root: cubic inverse interpolation inside the bracket, else false position."""
+        lo, hi = min(self.a, self.b), max(self.a, self.b)
+        pts = sorted({*self.hist, (self.a, self.va), (self.b, self.vb)}, key=lambda p: abs(p[1]))[:4]
+        ds = np.array([p[1] for p in pts])
+        if len(pts) >= 3 and len(set(ds.tolist())) == len(ds):
+            xs = np.array([p[0] for p in pts])
+            x = 0.0
+            for i in range(len(ds)):
+                others = np.delete(ds, i)
+                x += xs[i] * float(np.prod(others / (others - ds[i])))
+            if lo < x < hi:
+                return x
+        return self.a - self.va * (self.b - self.a) / (self.vb - self.va)
+
+
+def slots(segs: Sequence[Segment]) -> list[list[int]]:
+    """Groups of segments with pairwise disjoint actuators: each group shares one configuration row."""
+    out: list[list[int]] = []
+    for i, g in enumerate(segs):
+        for slot in out:
+            if all(not set(segs[j].actuators) & set(g.actuators) for j in slot):
+                slot.append(i)
+                break
+        else:
+            out.append([i])
+    return out
+
+
+def evaluate_segments(hand: Any, geom: Geometry, segs: Sequence[Segment], s: np.ndarray, sq: Any, q0: np.ndarray
+                      ) -> tuple[np.ndarray, Callable[[int, int], Touch]]:
+    """Values (len(segs), K) and contacts of every segment at its path parameters s[i] (K each), with
+    ONE FK batch and ONE feature evaluation for all."""
+    K = s.shape[1]
+    groups = slots(segs)
+    qa = np.repeat(q0[None, :], len(groups) * K, axis=0)
+    row = np.empty(len(segs), dtype=int)
+    for gi, slot in enumerate(groups):
+        for i in slot:
+            ids = list(segs[i].actuators)
+            qa[gi * K : (gi + 1) * K, ids] = segs[i].config(s[i])[:, ids]
+            row[i] = gi
+    poses = np.asarray(hand.fk(qa), dtype=float)
+    bounds = shape_bounds(geom, poses, sq)
+    need = np.zeros(bounds.shape, dtype=bool)
+    for i, g in enumerate(segs):
+        need[row[i] * K : (row[i] + 1) * K, g.shapes] = True
+    vals, best = feature_values(geom, poses, sq, np.where(need, bounds, np.inf))
+    out = np.empty((len(segs), K))
+    for i, g in enumerate(segs):
+        out[i] = vals[row[i] * K : (row[i] + 1) * K, g.shapes].min(axis=1)
+
+    def touch(i: int, k: int) -> Touch:
+        return touch_at(geom, poses, row[i] * K + k, vals, best, sq, segs[i].shapes)
+
+    return out, touch
+
+
+def refine_segments(hand: Any, geom: Geometry, segs: list[Segment], sq: Any, q0: np.ndarray,
+                    tol: float = TOUCH_TOL, max_iter: int = 12) -> None:
+    """Narrow every bracket (va > 0 ≥ vb) until |vb| ≤ tol: a uniform split first, then secant steps
+    with probes around the estimate; each step is one FK batch and one evaluation for all segments."""
+    for it in range(max_iter):
+        live = [g for g in segs if abs(g.vb) > tol and abs(g.b - g.a) > 1e-15]
+        if not live:
+            return
+        if it == 0:
+            s = np.array([g.a + (g.b - g.a) * FIRST_SPLIT for g in live])
+        else:
+            s = np.array([np.clip(g.guess() + STEPS * abs(g.b - g.a), min(g.a, g.b), max(g.a, g.b)) for g in live])
+        vals, touch = evaluate_segments(hand, geom, live, s, sq, q0)
+        for i, g in enumerate(live):
+            _narrow(g, s[i], vals[i], lambda k, i=i, touch=touch: touch(i, k))
+
+
+FIRST_SPLIT = np.linspace(0.0, 1.0, 12)[1:-1]
+
+
+def _narrow(seg: Segment, xs: np.ndarray, vs: np.ndarray, touch: Callable[[int], Touch]) -> None:
+    """Keep the first sign change of the value in [a, xs…, b] as the new bracket (and b's contact)."""
+    order = np.argsort((xs - seg.a) / (seg.b - seg.a))
+    X = np.concatenate([[seg.a], xs[order], [seg.b]])
+    V = np.concatenate([[seg.va], vs[order], [seg.vb]])
+    pos = V > 0.0
+    k = int(np.flatnonzero(pos[:-1] != pos[1:])[0])
+    if k + 1 <= len(xs):  # b moved onto a probe
+        seg.touch = touch(int(order[k]))
+    seg.a, seg.b, seg.va, seg.vb = float(X[k]), float(X[k + 1]), float(V[k]), float(V[k + 1])
+    seg.hist += [(float(x), float(v)) for x, v in zip(xs, vs, strict=True) if np.isfinite(v)]
