@@ -49,6 +49,18 @@ def test_planned_squeeze_holds_with_hand_computed_forces() -> None:
         assert row["point_offset_m"] < 0.002  # the jaw pushes on the face centre it was planned at
     assert rep["motors"]["simulated_torque"][0] == pytest.approx(4.0, rel=0.06)
     assert rep["motors"]["at_release"][0] == pytest.approx(0.025, abs=5e-4)
+    # the plan-vs-simulation comparison, per finger (both jaws on the one slide motor)
+    cmp = rep["plan_vs_simulation"]
+    assert [r["finger"] for r in cmp["per_finger"]] == ["left", "right"]
+    for row in cmp["per_finger"]:
+        assert row["motors"] == ["left"] and row["loaded"] is True
+        assert row["planned_contact_motor"] == [0.025]
+        assert row["motor_error_rad"] == pytest.approx(abs(rep["motors"]["at_release"][0] - 0.025))
+        assert row["torque_ratio"][0] == pytest.approx(rep["motors"]["simulated_torque"][0] / 4.0)
+        assert row["point_offset_m"] < 0.002
+    assert cmp["max_motor_error_rad"] < 5e-4 and 0.94 < cmp["loaded_torque_ratio_range"][0] <= 1.0
+    pen = cmp["pregrasp_penetration"]  # the jaws stop on the faces: nothing inside at the pre-grasp
+    assert pen["max_m"] < 1e-4 and set(pen["per_link_m"]) <= {"left_pad", "right_pad"}
     sim = rep["simulation"]
     assert sim["timestep_s"] == 0.002 and sim["steps"] == 1000 and sim["simulated_s"] == pytest.approx(2.0)
     assert rep["disturbance"]["force_n"] == pytest.approx(0.25 * 0.1 * 9.81)

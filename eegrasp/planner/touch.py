@@ -31,6 +31,7 @@ shipped objects; a cylinder's side by r(1 − cos(π/RIM_POINTS)) = 0.04 mm at r
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -330,7 +331,7 @@ def _link_features(geom: Geometry, poses: np.ndarray, row: int, link: int, sq: A
     return np.concatenate(vals), np.vstack(pad), np.vstack(obj)
 
 
-PATCH_TOL = 2e-5  # m: features within this of the deepest one form the contact patch
+PATCH_TOL = 5e-6  # m: features within this of the deepest one form the contact patch
 
 
 def touch_at(geom: Geometry, poses: np.ndarray, row: int, vals: np.ndarray, best: dict[str, Any],
@@ -450,7 +451,7 @@ def refine_segments(hand: Any, geom: Geometry, segs: list[Segment], sq: Any, q0:
             s = np.array([np.clip(g.guess() + STEPS * abs(g.b - g.a), min(g.a, g.b), max(g.a, g.b)) for g in live])
         vals, touch = evaluate_segments(hand, geom, live, s, sq, q0)
         for i, g in enumerate(live):
-            _narrow(g, s[i], vals[i], lambda k, i=i, touch=touch: touch(i, k))
+            _narrow(g, s[i], vals[i], functools.partial(touch, i))
 
 
 FIRST_SPLIT = np.linspace(0.0, 1.0, 12)[1:-1]

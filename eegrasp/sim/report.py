@@ -162,7 +162,10 @@ def _comparison(plan: SimPlan, model: MjcfModel, result: ScenarioResult, finger_
     planned one, its contact point vs the planned one; and the hand's penetration at the pre-grasp."""
     tau_plan = np.zeros(len(model.actuators)) if plan.torque is None else np.asarray(plan.torque, float)
     loaded_floor = LOADED_FRACTION * float(np.max(np.abs(tau_plan), initial=0.0))
-    rows = []
+    rows: list[dict[str, Any]] = []
+    ratios: list[float] = []
+    offsets: list[float] = []
+    errors: list[float] = []
     for c in plan.contacts:
         ids = list(finger_actuators.get(c.finger, ()))
         planned_q = np.asarray(plan.pregrasp, float)[ids]
@@ -170,24 +173,28 @@ def _comparison(plan: SimPlan, model: MjcfModel, result: ScenarioResult, finger_
         tp, ts = tau_plan[ids], np.asarray(result.motor_torques, float)[ids]
         point = result.contact_points.get(c.finger)
         loaded = bool(len(ids) and np.max(np.abs(tp)) >= loaded_floor > 0)
+        ratio = [float(b / a) if abs(a) > 1e-12 else None for a, b in zip(tp, ts, strict=True)]
+        offset = None if point is None else float(np.linalg.norm(point - c.point))
+        error = float(np.max(np.abs(sim_q - planned_q), initial=0.0))
+        ratios += [r for r in ratio if r is not None] if loaded else []
+        offsets += [] if offset is None else [offset]
+        errors.append(error)
         rows.append({
             "finger": c.finger,
             "motors": [model.actuators[i] for i in ids],
             "planned_contact_motor": planned_q,
             "simulated_motor_at_release": sim_q,
-            "motor_error_rad": float(np.max(np.abs(sim_q - planned_q), initial=0.0)),
+            "motor_error_rad": error,
             "planned_torque": tp,
             "simulated_torque": ts,
-            "torque_ratio": [float(b / a) if abs(a) > 1e-12 else None for a, b in zip(tp, ts, strict=True)],
+            "torque_ratio": ratio,
             "loaded": loaded,
-            "point_offset_m": None if point is None else float(np.linalg.norm(point - c.point)),
+            "point_offset_m": offset,
             "simulated_links": result.contact_links.get(c.finger, []),
         })
-    ratios = [r for row in rows if row["loaded"] for r in row["torque_ratio"] if r is not None]
-    offsets = [row["point_offset_m"] for row in rows if row["point_offset_m"] is not None]
     out: dict[str, Any] = {
         "per_finger": rows,
-        "max_motor_error_rad": max((row["motor_error_rad"] for row in rows), default=0.0),
+        "max_motor_error_rad": max(errors, default=0.0),
         "max_point_offset_m": max(offsets, default=None),
         "loaded_torque_ratio_range": [min(ratios), max(ratios)] if ratios else None,
         "loaded": f"planned torque ≥ {LOADED_FRACTION:g} × the largest planned torque",

@@ -1,0 +1,132 @@
+"""First touch of the hand's collision geometry on a superquadric (issue #11), against hand-computed
+geometry: a spherical pad on a flat face, the gripper's box pads on a tilted box, the exact support
+point of a superquadric, and the whole-hand clearance rule."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eegrasp.hand import load_hand
+from eegrasp.objects.superquadric import Superquadric
+from eegrasp.planner.clearance import link_depths, penetrations
+from eegrasp.planner.pad_regions import moving_links, pad_contact_regions
+from eegrasp.planner.workspace import fingertip_workspaces, open_configuration
+from tests.conftest import PROFILES
+
+JAW = 0.049  # m: each jaw's slide origin from the gripper's centre (profiles/two_finger.yaml)
+PAD = 0.004  # m: pad thickness (its inner face 4 mm in front of the jaw)
+PAD_Z = 0.095  # m: pad centre height in the palm frame
+
+
+def rot_z(deg: float) -> np.ndarray:
+    """Rotation about palm z."""
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@pytest.fixture(scope="module")
+def gripper():
+    """The shipped parallel gripper: one slide motor, two box pads 20 × 4 × 30 mm."""
+    return load_hand(PROFILES / "two_finger.yaml")
+
+
+def sphere_gripper(tmp_path: Path, r: float) -> object:
+    """The same gripper with spherical pads of radius r centred on each pad frame (the planning frame)."""
+    text = (PROFILES / "two_finger.yaml").read_text()
+    for side in ("-0.002", "0.002"):
+        text = text.replace(f"        - box: {{size: [0.02, 0.004, 0.03]}}\n          origin: {{xyz: [0.0, {side}, 0.0]}}",
+                            f"        - sphere: {{radius: {r}}}")
+    text = text.replace("offset: [0.0, -0.004, 0.0]", "offset: [0.0, 0.0, 0.0]").replace(
+        "offset: [0.0, 0.004, 0.0]", "offset: [0.0, 0.0, 0.0]")
+    p = tmp_path / "sphere_gripper.yaml"
+    p.write_text(text)
+    hand = load_hand(p)
+    assert [s.kind for s in hand.collision["left_pad"]] == ["sphere"]
+    return hand
+
+
+@pytest.mark.parametrize("eps", [(1.0, 1.0), (1.0, 0.2), (0.1, 0.1), (0.5, 1.5)])
+def test_support_point_is_the_surface_point_with_that_normal(eps):
+    """support_point(u): on the surface, u·(x − c) = h(u) (the support function), outward normal = u."""
+    rng = np.random.default_rng(7)
+    sq = Superquadric([0.03, 0.04, 0.02], eps, [0.01, 0.02, 0.2], rot_z(25.0))
+    u = rng.standard_normal((500, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    x = sq.support_point(u)
+    np.testing.assert_allclose(np.abs(sq.radial_distance(x)), 0.0, atol=1e-15)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", u, x - sq.center), sq.support(u), atol=1e-15)
+    assert np.min(np.einsum("ij,ij->i", sq.normals(x), u)) > 1 - 1e-9
+
+
+def test_spherical_pad_touches_a_flat_face_r_before_its_centre(tmp_path):
+    """A pad sphere of radius r closing on the face y = w of a box: it touches when its centre is r
+    from the face (motor q = JAW − w − r), at the face point in front of the centre, normal −y —
+    while the planning frame (the sphere's centre) would only cross at q = JAW − w."""
+    r, w = 0.005, 0.015
+    hand = sphere_gripper(tmp_path, r)
+    box = Superquadric([0.02, w, 0.02], [0.1, 0.1], [0.0, 0.0, PAD_Z], np.eye(3), "box")
+    ws = fingertip_workspaces(hand, 120, 0)
+    regions = {reg.finger: reg for reg in pad_contact_regions(hand, ws, box, 0.003)}
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        reg = regions[name]
+        assert reg.qa[0, 0] == pytest.approx(JAW - w - r, abs=1e-9)
+        np.testing.assert_allclose(reg.points[0], [0.0, side * w, PAD_Z], atol=1e-9)
+        np.testing.assert_allclose(box.normals(reg.points)[0], [0.0, side, 0.0], atol=1e-9)
+        assert reg.links == (f"{name}_pad",)
+        np.testing.assert_allclose(reg.local_points[0], [0.0, -side * r, 0.0], atol=1e-9)
+        assert reg.stroke_at_contact == pytest.approx((JAW - w - r) / 0.047, abs=1e-9)
+
+
+def test_box_pads_first_touch_a_tilted_box_at_its_rounded_edge(gripper):
+    """The box pads' inner faces close on a box turned 10° about z: the box's edge reaches the pad
+    face before the face's centre line does. Opening at the touch (pad face to pad face) = 2 h, with
+    h the box's extent along y — for ε = 0.1 the dual norm h = ((a sin θ)^p* + (b cos θ)^p*)^(1/p*),
+    p* = 20/19 — at x = the edge's position, not at the pad centre."""
+    a, b, th = 0.008, 0.015, np.radians(10.0)
+    box = Superquadric([a, b, 0.02], [0.1, 0.1], [0.0, 0.0, PAD_Z], rot_z(10.0), "tilted box")
+    ps = 20.0 / 19.0
+    h = ((a * np.sin(th)) ** ps + (b * np.cos(th)) ** ps) ** (1 / ps)
+    # the supporting edge: x_i = a_i sign(v_i) |v_i / h|^(p*−1), v = (a sin θ, b cos θ) (e_y in the box frame)
+    v = np.array([a * np.sin(th), b * np.cos(th)])
+    edge_obj = np.array([a, b]) * np.sign(v) * np.abs(v / h) ** (ps - 1)
+    edge_x = float(rot_z(10.0)[:2, :2][0] @ edge_obj)
+    ws = fingertip_workspaces(gripper, 120, 0)
+    regions = {reg.finger: reg for reg in pad_contact_regions(gripper, ws, box, 0.003)}
+    q = JAW - PAD - h
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        reg = regions[name]
+        assert reg.qa[0, 0] == pytest.approx(q, abs=2e-8)  # the touch is refined to |gap| ≤ 1e-8 m
+        opening = 2 * (JAW - reg.qa[0, 0] - PAD)
+        assert opening == pytest.approx(2 * h, abs=4e-8)
+        # the rounded edge touches along a line over the pad's height: its centre; across the edge the
+        # patch (features within touch.PATCH_TOL = 5 µm of the deepest) spreads ~0.1 mm on the fillet
+        assert reg.points[0][0] == pytest.approx(side * edge_x, abs=3e-4)
+        np.testing.assert_allclose(reg.points[0][1:], [side * h, PAD_Z], atol=1e-6)
+        assert reg.local_points[0][1] == pytest.approx(-side * PAD, abs=1e-12)  # on the pad's inner face
+    # the frame model (pad-face centre on the surface) would close 0.7 mm further: b/cos θ < h
+    assert JAW - PAD - b / np.cos(th) - q > 6e-4
+
+
+def test_finger_geometry_is_what_its_own_motor_moves(gripper):
+    """HERI II's finger_1 moves its three phalanges (not the palm or its passive base); a gripper jaw
+    moves its jaw and pad only, not the other jaw on the same motor."""
+    heri = load_hand(PROFILES / "heri_ii.yaml")
+    assert moving_links(heri, heri.finger("finger_1")) == ("LFP1_1", "LFP1_2", "LFP1_3", "LFP1_3_tip")
+    assert moving_links(gripper, gripper.finger("left")) == ("left_jaw", "left_pad")
+
+
+def test_link_depths_and_the_clearance_verdict(gripper):
+    """A box sunk 2 mm into the palm block (top face z = 0.03): the palm is 2 mm deep, the open jaws clear;
+    the verdict names the palm; a box 1 mm above the palm is clear."""
+    q0 = open_configuration(gripper)
+    poses = np.asarray(gripper.fk(q0[None, :]), float)[0]
+    sunk = Superquadric([0.01, 0.01, 0.01], [0.1, 0.1], [0.0, 0.0, 0.038], np.eye(3))
+    depths = link_depths(gripper, poses, sunk)
+    assert depths["palm"] == pytest.approx(0.002, abs=1e-6)
+    assert depths["left_pad"] == 0.0 and depths["right_jaw"] == 0.0
+    assert [n for n, _ in penetrations(gripper, poses, sunk, 0.0005)] == ["palm"]
+    clear = Superquadric([0.01, 0.01, 0.01], [0.1, 0.1], [0.0, 0.0, 0.041], np.eye(3))
+    assert penetrations(gripper, poses, clear, 0.0005) == []
