@@ -37,8 +37,8 @@ def sphere_gripper(tmp_path: Path, r: float) -> object:
     """The same gripper with spherical pads of radius r centred on each pad frame (the planning frame)."""
     text = (PROFILES / "two_finger.yaml").read_text()
     for side in ("-0.002", "0.002"):
-        text = text.replace(f"        - box: {{size: [0.02, 0.004, 0.03]}}\n          origin: {{xyz: [0.0, {side}, 0.0]}}",
-                            f"        - sphere: {{radius: {r}}}")
+        box = f"        - box: {{size: [0.02, 0.004, 0.03]}}\n          origin: {{xyz: [0.0, {side}, 0.0]}}"
+        text = text.replace(box, f"        - sphere: {{radius: {r}}}")
     text = text.replace("offset: [0.0, -0.004, 0.0]", "offset: [0.0, 0.0, 0.0]").replace(
         "offset: [0.0, 0.004, 0.0]", "offset: [0.0, 0.0, 0.0]")
     p = tmp_path / "sphere_gripper.yaml"
