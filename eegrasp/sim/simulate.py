@@ -48,6 +48,55 @@ def resolve_profile(plan: SimPlan, profile: Path | None) -> Path:
     )
 
 
+def _check_options(opt: SimulateOptions) -> None:
+    """Every option in its range, each refusal naming the CLI option."""
+    if not (1e-4 <= opt.timestep <= 0.01):
+        raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0001 to 0.01 s")
+    if not opt.disturbance_fraction >= 0:
+        raise InputError.at("--disturbance", None, f"{opt.disturbance_fraction} is negative", "use 0 or more")
+    for name, value in (("--max-displacement", opt.max_displacement), ("--max-rotation", opt.max_rotation_deg)):
+        if not value > 0:
+            raise InputError.at(name, None, f"{value} is not positive", "give a positive bound")
+    if not opt.density > 0:
+        raise InputError.at("--density", None, f"{opt.density} is not positive", "give a density in kg/m³")
+
+
+def _contact_friction(plan: SimPlan, hand: Any, profile: str | Path) -> dict[str, tuple[float, float]]:
+    """(sliding, torsional) friction of each planned contact's finger; torsion from the profile where unset."""
+    friction = {c.finger: (c.friction, c.torsion_friction) for c in plan.contacts}
+    finger_names = {f.name for f in hand.fingers}
+    for c in plan.contacts:
+        if c.finger not in finger_names:
+            raise InputError.at(
+                plan.path,
+                "contacts",
+                f"finger {c.finger!r} is not a finger of {profile}",
+                "simulate with the profile the plan was made for (--profile)",
+            )
+    # the plan's torsion coefficient counts only where given; elsewhere the profile's pad value
+    return {k: (mu, gamma if gamma > 0 else _finger_torsion(hand, k)) for k, (mu, gamma) in friction.items()}
+
+
+@dataclass(frozen=True)
+class _Refs:
+    """The scenario's motor references, clamped to the motor limits, and whether clamping changed them."""
+
+    refs: MotorRefs
+    clamped: bool
+
+
+def _motor_refs(plan: SimPlan, hand: Any) -> _Refs:
+    """Open (zero, clamped), pre-grasp and final references within the hand's motor limits."""
+    lo = np.asarray(hand.actuator_lower, dtype=float)
+    hi = np.asarray(hand.actuator_upper, dtype=float)
+    refs = MotorRefs(
+        open=np.clip(np.zeros(len(lo)), lo, hi),
+        pregrasp=np.clip(plan.pregrasp, lo, hi),
+        final=np.clip(plan.final, lo, hi),
+    )
+    return _Refs(refs, bool(np.any(refs.final != plan.final) or np.any(refs.pregrasp != plan.pregrasp)))
+
+
 def simulate_plan(
     plan: SimPlan,
     hand: Any,
@@ -60,15 +109,7 @@ def simulate_plan(
     The scene is the simulated model with a keyframe `grasp`: the state at the instant of release.
     """
     opt = options or SimulateOptions()
-    if not (1e-4 <= opt.timestep <= 0.01):
-        raise InputError.at("--timestep", None, f"{opt.timestep} s is out of range", "use 0.0001 to 0.01 s")
-    if not opt.disturbance_fraction >= 0:
-        raise InputError.at("--disturbance", None, f"{opt.disturbance_fraction} is negative", "use 0 or more")
-    for name, value in (("--max-displacement", opt.max_displacement), ("--max-rotation", opt.max_rotation_deg)):
-        if not value > 0:
-            raise InputError.at(name, None, f"{value} is not positive", "give a positive bound")
-    if not opt.density > 0:
-        raise InputError.at("--density", None, f"{opt.density} is not positive", "give a density in kg/m³")
+    _check_options(opt)
     check_motors(plan, hand, profile)
     warnings: list[str] = list(getattr(hand, "warnings", ()))
     mass, mass_source = object_mass(plan, opt.density)
@@ -79,18 +120,7 @@ def simulate_plan(
         contact_solref=(max(0.004, 2 * opt.timestep), 1.0),
         coupling_solref=(max(0.004, 2 * opt.timestep), 1.0),
     )
-    friction = {c.finger: (c.friction, c.torsion_friction) for c in plan.contacts}
-    finger_names = {f.name for f in hand.fingers}
-    for c in plan.contacts:
-        if c.finger not in finger_names:
-            raise InputError.at(
-                plan.path,
-                "contacts",
-                f"finger {c.finger!r} is not a finger of {profile}",
-                "simulate with the profile the plan was made for (--profile)",
-            )
-    # the plan's torsion coefficient counts only where given; elsewhere the profile's pad value
-    friction = {k: (mu, gamma if gamma > 0 else _finger_torsion(hand, k)) for k, (mu, gamma) in friction.items()}
+    friction = _contact_friction(plan, hand, profile)
     obj = ObjectSpec(
         name=plan.object_name,
         a=plan.a,
@@ -102,20 +132,16 @@ def simulate_plan(
     )
     model = build_mjcf(hand, obj=obj, finger_friction=friction, settings=settings)
     warnings.extend(model.warnings)
-    lo = np.asarray(hand.actuator_lower, dtype=float)
-    hi = np.asarray(hand.actuator_upper, dtype=float)
-    refs = MotorRefs(
-        open=np.clip(np.zeros(len(lo)), lo, hi),
-        pregrasp=np.clip(plan.pregrasp, lo, hi),
-        final=np.clip(plan.final, lo, hi),
-    )
-    if np.any(refs.final != plan.final) or np.any(refs.pregrasp != plan.pregrasp):
+    refs = _motor_refs(plan, hand)
+    if refs.clamped:
         warnings.append("plan motor references outside the motor limits were clamped")
     timeline = opt.timeline
     criteria = Criteria(opt.max_displacement, opt.max_rotation_deg)
     disturbance = opt.disturbance_fraction * mass * float(np.linalg.norm(g))
-    distances = link_distances(model, refs.pregrasp)
-    result = run_scenario(model, refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress)
+    distances = link_distances(model, refs.refs.pregrasp)
+    result = run_scenario(
+        model, refs.refs, disturbance=disturbance, timeline=timeline, criteria=criteria, progress=progress
+    )
     report = build_report(
         plan=plan,
         model=model,
