@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 
-from eegrasp.cli import check, extract, plan, send, simulate  # noqa: F401  (register the commands)
+from eegrasp.cli import check, extract, plan, send, show, simulate  # noqa: F401  (register the commands)
 from eegrasp.cli.app import app
 from eegrasp.errors import EegraspError
 

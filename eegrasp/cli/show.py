@@ -1,0 +1,71 @@
+"""`eegrasp show`: draw a hand, plan, search result or simulation report as a page or a picture."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from eegrasp.cli.app import app
+from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.errors import InputError
+
+ViewOpt = Annotated[str, typer.Option("--view", help="Camera: front | side | top | iso.")]
+SizeOpt = Annotated[str, typer.Option("--size", help="Picture size WxH in pixels (PNG).")]
+
+
+def check_output(output: Path) -> None:
+    """The output's type and folder, checked before any work (exit 2, nothing written)."""
+    from eegrasp.jsonio import probe_writable
+    from eegrasp.show.run import output_format
+
+    output_format(output)
+    folder = output.parent
+    if not folder.is_dir():
+        raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
+    try:
+        probe_writable(folder)
+    except OSError as exc:
+        raise InputError.at(output, None, f"cannot write in {folder} ({exc.strerror})",
+                            "pick a writable folder for -o") from None
+
+
+def write_show(input_path: Path, output: Path, view: str, size: str, posture: str | None, hide: list[str] | None,
+               text: bool, strict: bool, hand: Path | None, plan: Path | None, package: list[str] | None,
+               srdf: Path | None) -> None:
+    """Check the options and the output, draw, write atomically (shared by show, plan --show)."""
+    from eegrasp.jsonio import write_atomic
+    from eegrasp.show.run import ShowOptions, check_view, parse_layers, parse_size, show
+
+    check_output(output)
+    width, height = parse_size(size)
+    opts = ShowOptions(view=check_view(view), width=width, height=height, posture=posture,
+                       hidden=parse_layers(hide), text=text, strict=strict, hand=hand, plan=plan,
+                       packages=parse_packages(package), srdf=srdf)
+    write_atomic(output, show(input_path, output, opts))
+
+
+@app.command()
+def show(
+    input_path: Annotated[Path, typer.Argument(metavar="INPUT", help="A hand (profile, URDF, xacro, MJCF), a plan, "
+                                               "a search result (JSON Lines) or a simulation report.")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="OUT.html (interactive page) or OUT.png (picture).")],
+    view: ViewOpt = "iso",
+    size: SizeOpt = "1200x800",
+    posture: Annotated[str | None, typer.Option(
+        "--posture", help="Hand posture: open | pregrasp | final (plans), released (reports), "
+        "'N% closed' (hands). Default: pregrasp, released or open.")] = None,
+    hide: Annotated[list[str] | None, typer.Option(
+        "--hide", help="Layers to leave out (repeatable or comma-separated): hand, skeleton, object, sweeps, "
+        "crossings, contacts, normals, cones, forces, palm, path.")] = None,
+    text: Annotated[bool, typer.Option(help="PNG: the text panel (status, ε, primitives, motors) on the left.")] = True,
+    strict: Annotated[bool, typer.Option(
+        "--strict", help="Refuse a plan whose hand file is missing or differs from its recorded sha256.")] = False,
+    hand: Annotated[Path | None, typer.Option("--hand", help="The plan's hand file (default: hand.profile).")] = None,
+    plan: Annotated[Path | None, typer.Option("--plan", help="A report's plan (default: its `plan` field).")] = None,
+    srdf: SrdfOpt = None,
+    package: PackageOpt = None,
+) -> None:
+    """Draw a hand, a plan, a search result or a simulation report: an HTML page or a PNG picture."""
+    write_show(input_path, output, view, size, posture, hide, text, strict, hand, plan, package, srdf)

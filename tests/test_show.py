@@ -1,0 +1,201 @@
+"""`eegrasp show` end to end: pictures checked against the camera's projection, hands of every kind the
+readers take, plans, search results, simulation reports, and bad input (one line, exit 2, nothing written)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import PROFILES, REPO, rosee_or_skip, run_cli
+from tests.show_helpers import hue_mask, load_rgb, make_plan, png_camera, project
+
+pytest.importorskip("mujoco", reason="PNG output renders with MuJoCo (pip install -e '.[show]')")
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """HERI II plans of object 01 (ok) and 03 (no_grasp), made once for the module."""
+    d = tmp_path_factory.mktemp("plans")
+    return {"ok": make_plan(d / "p01.json"), "no_grasp": make_plan(d / "p03.json", "object03.yaml")}
+
+
+def show(*args: str, cwd: Path = REPO):
+    return run_cli("show", *args, cwd=cwd)
+
+
+def test_plan_png_contacts_and_object_where_the_camera_projects_them(plans: dict[str, Path], tmp_path: Path) -> None:
+    out = tmp_path / "grasp.png"
+    r = show(str(plans["ok"]), "-o", str(out), "--size", "640x480", "--view", "iso", "--hide", "hand,cones,forces")
+    assert r.returncode == 0, r.stderr
+    img = load_rgb(out)
+    assert img.shape == (480, 640, 3)
+    cam = png_camera(out)
+    plan = json.loads(plans["ok"].read_text())
+    left = cam["viewport"][0]
+    assert left > 0 and (img[:, left:] != 255).any(axis=2).mean() > 0.02  # text panel, then a non-blank view
+    centre = project(cam, np.array(plan["object"]["position"]))[0].round().astype(int)
+    col, row = centre
+    assert hue_mask(img[row - 8:row + 9, col - 8:col + 9], "object").mean() > 0.5
+    assert not hue_mask(img[:, left:left + 20], "object").any()  # not everywhere: the view's edge is background
+    seen = 0
+    cam_z = np.asarray(cam["axes"])[2]
+    for c in plan["contacts"]:
+        if np.dot(-np.asarray(c["normal"]), cam_z) < 0.2:  # the ball's outer half faces away from the camera
+            continue
+        u, v = project(cam, np.array(c["point"]))[0].round().astype(int)
+        assert hue_mask(img[v - 3:v + 4, u - 3:u + 4], "contact").any(), (c["finger"], u, v)
+        seen += 1
+    assert seen >= 1
+    contact_px = hue_mask(img, "contact")
+    rows, cols = np.nonzero(contact_px)
+    expected = project(cam, np.array([c["point"] for c in plan["contacts"]]))
+    near = np.min(np.hypot(cols[:, None] - expected[None, :, 0], rows[:, None] - expected[None, :, 1]), axis=1)
+    assert np.mean(near < 20) > 0.95  # red appears only around the projected contacts
+
+
+def test_png_is_deterministic_and_layers_change_it(plans: dict[str, Path], tmp_path: Path) -> None:
+    a, b, c = tmp_path / "a.png", tmp_path / "b.png", tmp_path / "c.png"
+    for out, extra in ((a, ()), (b, ()), (c, ("--hide", "object"))):
+        r = show(str(plans["ok"]), "-o", str(out), "--size", "480x360", "--view", "front", *extra)
+        assert r.returncode == 0, r.stderr
+    ia, ib, ic = (load_rgb(p).astype(int) for p in (a, b, c))
+    assert np.mean(np.abs(ia - ib) > 8) < 0.001  # same input, same picture (within a small pixel tolerance)
+    assert hue_mask(ia, "object").sum() > 20 * hue_mask(ic, "object").sum() + 100
+
+
+def test_posture_moves_the_fingers(plans: dict[str, Path], tmp_path: Path) -> None:
+    outs = {p: tmp_path / f"{p}.png" for p in ("open", "final")}
+    for p, out in outs.items():
+        r = show(str(plans["ok"]), "-o", str(out), "--size", "320x240", "--posture", p, "--no-text")
+        assert r.returncode == 0, r.stderr
+    assert np.mean(np.abs(load_rgb(outs["open"]).astype(int) - load_rgb(outs["final"]).astype(int)) > 30) > 0.01
+    r = show(str(plans["ok"]), "-o", str(tmp_path / "x.png"), "--posture", "clenched")
+    assert r.returncode == 2 and "pregrasp" in r.stderr and not (tmp_path / "x.png").exists()
+
+
+def test_no_grasp_plan_shows_regions_and_status(plans: dict[str, Path], tmp_path: Path) -> None:
+    out = tmp_path / "p03.html"
+    r = show(str(plans["no_grasp"]), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    page = out.read_text()
+    assert "no_grasp" in page and "surface crossings" in page and "<script src=" not in page
+
+
+HANDS = {
+    "profile heri_ii": ("profiles/heri_ii.yaml", ()),
+    "profile tri_dex": ("profiles/tri_dex.yaml", ()),
+    "profile two_finger": ("profiles/two_finger.yaml", ()),
+}
+SHARED_HANDS = {
+    "urdf heri_II (STL meshes)": ("configs/urdf/heri_II.urdf", ("--package", "end_effector=.")),
+    "urdf schunk": ("configs/urdf/schunk.urdf", ("--package", "end_effector=.")),
+    "xacro two_finger_mimic": ("configs/urdf/two_finger_mimic.urdf.xacro", ("--package", "end_effector=.")),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HANDS))
+def test_show_a_profile_hand(name: str, tmp_path: Path) -> None:
+    path, extra = HANDS[name]
+    out = tmp_path / "hand.png"
+    r = show(path, "-o", str(out), "--size", "320x240", *extra)
+    assert r.returncode == 0, r.stderr
+    img = load_rgb(out)
+    assert img.shape == (240, 320, 3) and (img != 255).any(axis=2).mean() > 0.05
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("name", sorted(SHARED_HANDS))
+def test_show_a_reference_hand(name: str, tmp_path: Path) -> None:
+    rosee = rosee_or_skip()
+    path, extra = SHARED_HANDS[name]
+    out = tmp_path / "hand.html"
+    r = show(str(rosee / path), "-o", str(out), *extra, cwd=rosee)
+    assert r.returncode == 0, r.stderr
+    page = out.read_text()
+    assert '"hand_trace":0' in page and "% closed" in page
+
+
+def test_unknown_output_extension(plans: dict[str, Path], tmp_path: Path) -> None:
+    r = show(str(plans["ok"]), "-o", str(tmp_path / "out.gif"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and ".gif" in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_or_missing_folder(plans: dict[str, Path], tmp_path: Path) -> None:
+    for out in (Path("/proc/self/out.png"), tmp_path / "nope" / "out.png"):
+        r = show(str(plans["ok"]), "-o", str(out))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert str(out.parent) in r.stderr and not out.exists()
+
+
+def _plan_with_profile(src: Path, dst: Path, profile: str) -> Path:
+    doc = json.loads(src.read_text())
+    doc["hand"]["profile"] = profile
+    dst.write_text(json.dumps(doc))
+    return dst
+
+
+def test_plan_whose_hand_file_is_missing(plans: dict[str, Path], tmp_path: Path) -> None:
+    plan = _plan_with_profile(plans["ok"], tmp_path / "plan.json", "gone/heri.yaml")
+    out = tmp_path / "out.html"
+    r = show(str(plan), "-o", str(out), "--strict")
+    assert r.returncode == 2 and "not found" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+    r = show(str(plan), "-o", str(out))
+    assert r.returncode == 0 and "warning" in r.stderr and "not found" in r.stderr
+    assert '"hand_trace":-1' in out.read_text()  # drawn without the hand
+
+
+def test_plan_whose_hand_file_differs_from_its_sha256(plans: dict[str, Path], tmp_path: Path) -> None:
+    prof = tmp_path / "heri_ii.yaml"
+    text = (PROFILES / "heri_ii.yaml").read_text().replace("kinematics:", "# edited\nkinematics:", 1)
+    prof.write_text(text)
+    for name in ("heri_ii.urdf", "meshes"):
+        if (PROFILES / name).exists():
+            shutil.copytree(PROFILES / name, tmp_path / name) if (PROFILES / name).is_dir() else None
+    plan = _plan_with_profile(plans["ok"], tmp_path / "plan.json", str(prof))
+    out = tmp_path / "out.png"
+    r = show(str(plan), "-o", str(out), "--strict")
+    assert r.returncode == 2 and "sha256" in r.stderr and not out.exists()
+    r = show(str(plan), "-o", str(out), "--size", "200x150")
+    assert r.returncode == 0 and "differs" in r.stderr and out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("damage", ["truncated", "not_a_plan", "bad_normal", "nan"])
+def test_corrupted_plan(plans: dict[str, Path], tmp_path: Path, damage: str) -> None:
+    text = plans["ok"].read_text()
+    doc = json.loads(text)
+    if damage == "truncated":
+        text = text[: len(text) // 2]
+    elif damage == "not_a_plan":
+        text = json.dumps({"schema": "something/else@1"})
+    elif damage == "bad_normal":
+        doc["contacts"][0]["normal"] = [1, 1, "x"]
+        text = json.dumps(doc)
+    else:
+        text = text.replace(str(doc["contacts"][0]["point"][0]), "NaN", 1)
+    bad = tmp_path / "bad.json"
+    bad.write_text(text)
+    out = tmp_path / "out.png"
+    r = show(str(bad), "-o", str(out))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "bad.json" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()
+
+
+def test_search_result_is_a_gallery(plans: dict[str, Path], tmp_path: Path) -> None:
+    lines = [json.dumps(json.loads(plans[k].read_text()), separators=(",", ":")) for k in ("ok", "no_grasp", "ok")]
+    jsonl = tmp_path / "search.jsonl"
+    jsonl.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "gallery.html"
+    r = show(str(jsonl), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    page = out.read_text()
+    assert page.count('"title":"#') == 3 and '"title":"#2/3' in page
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text(lines[0] + "\n{oops\n")
+    r = show(str(bad), "-o", str(tmp_path / "g.html"))
+    assert r.returncode == 2 and "line 2" in r.stderr and not (tmp_path / "g.html").exists()
