@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.errors import InputError
 
 ViewOpt = Annotated[str, typer.Option("--view", help="Camera: front | side | top | iso.")]
@@ -33,7 +33,7 @@ def check_output(output: Path) -> None:
 
 def write_show(input_path: Path, output: Path, view: str, size: str, posture: str | None, hide: list[str] | None,
                text: bool, strict: bool, hand: Path | None, plan: Path | None, package: list[str] | None,
-               srdf: Path | None) -> None:
+               srdf: Path | None, trust_xacro: bool = False) -> None:
     """Check the options and the output, draw, write atomically (shared by show, plan --show)."""
     from eegrasp.jsonio import write_atomic
     from eegrasp.show.run import ShowOptions, check_view, parse_layers, parse_size, show
@@ -42,7 +42,7 @@ def write_show(input_path: Path, output: Path, view: str, size: str, posture: st
     width, height = parse_size(size)
     opts = ShowOptions(view=check_view(view), width=width, height=height, posture=posture,
                        hidden=parse_layers(hide), text=text, strict=strict, hand=hand, plan=plan,
-                       packages=parse_packages(package), srdf=srdf)
+                       packages=parse_packages(package), srdf=srdf, trust_xacro=trust_xacro)
     write_atomic(output, show(input_path, output, opts))
 
 
@@ -66,6 +66,7 @@ def show(
     plan: Annotated[Path | None, typer.Option("--plan", help="A report's plan (default: its `plan` field).")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
+    trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Draw a hand, a plan, a search result or a simulation report: an HTML page or a PNG picture."""
-    write_show(input_path, output, view, size, posture, hide, text, strict, hand, plan, package, srdf)
+    write_show(input_path, output, view, size, posture, hide, text, strict, hand, plan, package, srdf, trust_xacro)

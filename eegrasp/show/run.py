@@ -32,6 +32,7 @@ class ShowOptions:
     plan: Path | None = None
     packages: dict[str, Path] = field(default_factory=dict)
     srdf: Path | None = None
+    trust_xacro: bool = False
 
 
 def output_format(path: Path) -> Format:
@@ -85,7 +86,7 @@ def _plan_hand(plan: ShowPlan, base: Path, opts: ShowOptions, warn: Callable[[st
         warn(problem)
     if path is None:
         return None, "hand not drawn: " + (problem or "no hand file")
-    hand = load_hand(path, srdf=opts.srdf, packages=opts.packages)
+    hand = load_hand(path, srdf=opts.srdf, packages=opts.packages, trust_xacro=opts.trust_xacro)
     if tuple(hand.actuators) != plan.motors:
         raise InputError.at(plan.source, "hand.motors", f"motors {list(plan.motors)} do not match {path}'s actuators "
                             f"{list(hand.actuators)}", "pass the hand the plan was made for (--hand)")
@@ -101,7 +102,7 @@ def build_scenes(path: Path, opts: ShowOptions, warn: Callable[[str], None]) -> 
     if kind == "hand":
         from eegrasp.hand import load_hand
 
-        hand = load_hand(path, srdf=opts.srdf, packages=opts.packages)
+        hand = load_hand(path, srdf=opts.srdf, packages=opts.packages, trust_xacro=opts.trust_xacro)
         return [hand_scene(hand, str(path))]
     if kind == "sim":
         sim = parse_sim(path, data, opts.plan)
