@@ -27,8 +27,12 @@ import sys
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import cvxpy as cp
 
 from eegrasp.planner.closure import (
     MARGIN_TOL,
@@ -370,6 +374,105 @@ def _quiet_stdout() -> Iterator[None]:
         os.close(devnull)
 
 
+@dataclass(frozen=True)
+class _MilpLayout:
+    """The thinned regions as one MILP: all primitive wrenches stacked, their owning points, region offsets."""
+
+    W: np.ndarray  # (R, 6) every primitive wrench of every thinned point
+    E: np.ndarray  # (R, nz) row j of W belongs to point owner[j]
+    starts: np.ndarray  # (nf + 1,) offset of each region's binaries
+    nf: int
+    nz: int
+
+    @classmethod
+    def of(cls, prob: _Problem) -> _MilpLayout:
+        """Stack the problem's blocks and index which point owns each wrench."""
+        W = np.concatenate([B.reshape(-1, 6) for B in prob.blocks], axis=0)
+        r = prob.blocks[0].shape[1]
+        owner = np.concatenate(
+            [np.repeat(np.arange(k) + sum(prob.sizes[:f]), r) for f, k in enumerate(prob.sizes)]
+        )
+        nz = sum(prob.sizes)
+        E = np.zeros((W.shape[0], nz))
+        E[np.arange(W.shape[0]), owner] = 1.0
+        return cls(W, E, np.cumsum((0, *prob.sizes)), len(prob.sizes), nz)
+
+    def pick(self, z: cp.Variable) -> list[cp.Constraint]:
+        """One point per region."""
+        import cvxpy as cp
+
+        return [cp.sum(z[self.starts[f] : self.starts[f + 1]]) == 1 for f in range(self.nf)]
+
+    def decode(self, zv: np.ndarray) -> tuple[int, ...]:
+        """The thinned indices the binaries chose."""
+        return tuple(int(np.argmax(zv[self.starts[f] : self.starts[f + 1]])) for f in range(self.nf))
+
+
+@dataclass
+class _HighsRun:
+    """Solves with HiGHS under a time limit and remembers whether any solve stopped at it."""
+
+    time_limit: float
+    limited: bool = False
+
+    def solve(self, problem: cp.Problem) -> None:
+        """Solve with HiGHS, its banner discarded; note a stop at the time limit."""
+        import cvxpy as cp
+
+        with _quiet_stdout(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate" on a time-out
+            problem.solve(solver=cp.HIGHS, verbose=False, time_limit=self.time_limit)
+        if problem.status != "optimal":
+            self.limited = True
+
+    def label(self) -> str:
+        """The method name, saying when HiGHS returned its best incumbent at the time limit."""
+        return "milp (time limit: best incumbent)" if self.limited else "milp"
+
+
+def _milp_margin(lay: _MilpLayout, run: _HighsRun) -> tuple[int, ...] | None:
+    """Stage B: the combination with the largest cross-polytope margin t > 0, or None (no closure)."""
+    import cvxpy as cp
+
+    z = cp.Variable(lay.nz, boolean=True)
+    t = cp.Variable(nonneg=True)
+    lam = cp.Variable((12, lay.W.shape[0]), nonneg=True)
+    cons = [*lay.pick(z), t <= 10.0]
+    for d in range(12):
+        k, sign = d // 2, (1.0 if d % 2 == 0 else -1.0)
+        target = np.zeros(6)
+        target[k] = sign
+        cons += [lay.W.T @ lam[d] == target * t, cp.sum(lam[d]) <= 1, lam[d] <= lay.E @ z]
+    stage_b = cp.Problem(cp.Maximize(t), cons)
+    run.solve(stage_b)
+    zv = z.value
+    if (
+        stage_b.status in ("optimal", "optimal_inaccurate")
+        and t.value is not None
+        and t.value > MARGIN_TOL
+        and zv is not None
+    ):
+        return lay.decode(zv)
+    return None
+
+
+def _milp_nearest(lay: _MilpLayout, run: _HighsRun) -> tuple[int, ...]:
+    """Stage A, eq. 14 proper: min ‖Σ λ w‖₁ over the simplex, big-M on λ ≤ z."""
+    import cvxpy as cp
+
+    z = cp.Variable(lay.nz, boolean=True)
+    lam = cp.Variable(lay.W.shape[0], nonneg=True)
+    s = cp.Variable(6, nonneg=True)
+    expr = lay.W.T @ lam
+    stage_a = cp.Problem(
+        cp.Minimize(cp.sum(s)), [*lay.pick(z), cp.sum(lam) == 1, lam <= lay.E @ z, expr <= s, -expr <= s]
+    )
+    run.solve(stage_a)
+    if z.value is None:
+        raise RuntimeError(f"the contact-selection MILP did not solve (status {stage_a.status})")
+    return lay.decode(z.value)
+
+
 def _milp(prob: _Problem, time_limit: float) -> Selection:
     """The paper's eq. 14 as big-M MILPs (cvxpy + HiGHS) on the thinned regions.
 
@@ -382,77 +485,13 @@ def _milp(prob: _Problem, time_limit: float) -> Selection:
     closed grasps by a bound of ε (t/√6 ≤ ε ≤ t). The chosen combination's ε is then measured by
     qhull, exactly as for `exact`.
     """
-    import cvxpy as cp
-
-    nf = len(prob.sizes)
-    W = np.concatenate([B.reshape(-1, 6) for B in prob.blocks], axis=0)  # (R, 6)
-    r = prob.blocks[0].shape[1]
-    R = W.shape[0]
-    owner = np.concatenate(
-        [np.repeat(np.arange(k) + sum(prob.sizes[:f]), r) for f, k in enumerate(prob.sizes)]
-    )
-    nz = sum(prob.sizes)
-    E = np.zeros((R, nz))  # row j of W belongs to point owner[j]
-    E[np.arange(R), owner] = 1.0
-    starts = np.cumsum((0, *prob.sizes))
-
-    def pick(z: cp.Variable) -> list:
-        """One point per region."""
-        return [cp.sum(z[starts[f] : starts[f + 1]]) == 1 for f in range(nf)]
-
-    limited = False
-
-    def solve(problem: cp.Problem) -> None:
-        """Solve with HiGHS, its banner discarded; note a stop at the time limit."""
-        nonlocal limited
-        with _quiet_stdout(), warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate" on a time-out
-            problem.solve(solver=cp.HIGHS, verbose=False, time_limit=time_limit)
-        if problem.status != "optimal":
-            limited = True
-
-    def label() -> str:
-        """The method name, saying when HiGHS returned its best incumbent at the time limit."""
-        return "milp (time limit: best incumbent)" if limited else "milp"
-
-    def decode(zv: np.ndarray) -> tuple[int, ...]:
-        """The thinned indices the binaries chose."""
-        return tuple(int(np.argmax(zv[starts[f] : starts[f + 1]])) for f in range(nf))
-
+    lay = _MilpLayout.of(prob)
+    run = _HighsRun(time_limit)
     # stage B first when closure is possible: it decides closure and ranks closed combinations
-    z = cp.Variable(nz, boolean=True)
-    t = cp.Variable(nonneg=True)
-    lam = cp.Variable((12, R), nonneg=True)
-    cons = [*pick(z), t <= 10.0]
-    for d in range(12):
-        k, sign = d // 2, (1.0 if d % 2 == 0 else -1.0)
-        target = np.zeros(6)
-        target[k] = sign
-        cons += [W.T @ lam[d] == target * t, cp.sum(lam[d]) <= 1, lam[d] <= E @ z]
-    stage_b = cp.Problem(cp.Maximize(t), cons)
-    solve(stage_b)
-    zv = z.value
-    if (
-        stage_b.status in ("optimal", "optimal_inaccurate")
-        and t.value is not None
-        and t.value > MARGIN_TOL
-        and zv is not None
-    ):
-        combo = decode(zv)
-        if prob.closure(combo).holds:
-            return prob.result(combo, label())
-    # stage A: eq. 14 proper, min ‖Σ λ w‖₁ over the simplex, big-M on λ ≤ z
-    z = cp.Variable(nz, boolean=True)
-    lam = cp.Variable(R, nonneg=True)
-    s = cp.Variable(6, nonneg=True)
-    expr = W.T @ lam
-    stage_a = cp.Problem(
-        cp.Minimize(cp.sum(s)), [*pick(z), cp.sum(lam) == 1, lam <= E @ z, expr <= s, -expr <= s]
-    )
-    solve(stage_a)
-    if z.value is None:
-        raise RuntimeError(f"the contact-selection MILP did not solve (status {stage_a.status})")
-    return prob.result(decode(z.value), label())
+    combo = _milp_margin(lay, run)
+    if combo is not None and prob.closure(combo).holds:
+        return prob.result(combo, run.label())
+    return prob.result(_milp_nearest(lay, run), run.label())
 
 
 def select_contacts(
