@@ -11,14 +11,13 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import warnings as _warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
+from eegrasp import rotations
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.textfile import load_yaml
@@ -217,7 +216,7 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
                 "add convention: zyz (the paper's) or rpy (URDF)",
             )
         seq = convention_sequence(src, f"{place}.convention", rot["convention"])
-        R = Rotation.from_euler(seq, ang * scale).as_matrix()
+        R = rotations.from_euler(seq, ang * scale)
         return R, vec3(np.degrees(ang * scale)), seq
     for k in ("unit", "convention"):
         if k in rot:
@@ -249,10 +248,8 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
                 f"not a unit quaternion (norm {nq:.6g})",
                 "normalise it (a rotation quaternion has norm 1)",
             )
-        R = Rotation.from_quat(q / nq).as_matrix()
-    with _warnings.catch_warnings():  # gimbal lock (θ = 0): any angles reproducing R are fine
-        _warnings.simplefilter("ignore", UserWarning)
-        eul = Rotation.from_matrix(R).as_euler("ZYZ", degrees=True)
+        R = rotations.from_quat(q / nq)
+    eul = np.degrees(rotations.as_euler_zyz(R))  # gimbal lock (θ = 0 or π): the third angle is 0
     return R, vec3(eul), "ZYZ"
 
 
@@ -339,7 +336,7 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
         _sizes(src, "lambda", lam[:3])
         warnings += _exponent_checks(src, "lambda", lam[3:5], start=3)
         a, eps, pos = lam[:3] * ls, lam[3:5], lam[5:8] * lp
-        R = Rotation.from_euler(seq, lam[8:11] * la).as_matrix()
+        R = rotations.from_euler(seq, lam[8:11] * la)
         euler = vec3(np.degrees(lam[8:11] * la))
     else:
         for k in ("lambda_units", "lambda_convention"):
@@ -434,5 +431,5 @@ def parse_pose(text: str, place: str = "--pose") -> Pose:
             raise InputError.at(place, repr(text), f"item {i + 1} ({p!r}) is not finite", fix)
         vals.append(v)
     seq = convention_sequence(place, repr(text), parts[6] if len(parts) == 7 else "zyz")
-    R = Rotation.from_euler(seq, np.radians(vals[3:])).as_matrix()
+    R = rotations.from_euler(seq, np.radians(vals[3:]))
     return Pose(np.array(vals[:3]), R, (vals[3], vals[4], vals[5]), seq)
