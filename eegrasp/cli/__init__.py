@@ -9,9 +9,16 @@ only; people read stderr.
 
 from __future__ import annotations
 
+import os
 import sys
 
-from eegrasp.cli import check, extract, plan, send, show, simulate  # noqa: F401  (register the commands)
+# One BLAS thread: the planner's products are small ((N, 3) @ (3, 3)), and OpenBLAS's thread start-up
+# made them 5-12x slower on the 2-core test machine (measured: benchmarks/bench_search.py). Set before
+# numpy is imported (every command imports it lazily); a user's explicit setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from eegrasp.cli import check, extract, plan, search, send, show, simulate  # noqa: F401  (register the commands)
 from eegrasp.cli.app import app
 from eegrasp.errors import EegraspError
 

@@ -89,6 +89,9 @@ def plan(
     hand = load_hand(profile, srdf=srdf, packages=packages, trust_xacro=trust_xacro)
     check_hand(hand, settings, profile)
     spec = load_object(obj, new_pose)
+    from eegrasp.planner.friction import with_object_friction
+
+    hand = with_object_friction(hand, spec.friction)
     load = explicit if explicit is not None else spec.external_wrench()
     if primitives is not None:
         from eegrasp.primitives import load_primitives

@@ -38,6 +38,7 @@ TOP_KEYS = (
     "mass",
     "gravity",
     "wrench",
+    "friction",
     "description",
 )
 SQ_KEYS = ("size", "exponents", "unit")
@@ -69,6 +70,7 @@ class ObjectSpec:
     euler_convention: str = "ZYZ"
     source: str = "<object>"
     warnings: tuple[str, ...] = ()
+    friction: float | None = None  # pad–object μ; overrides the profile's finger friction
 
     @property
     def name(self) -> str:
@@ -100,6 +102,7 @@ class ObjectSpec:
             pose.convention,
             self.source,
             self.warnings,
+            self.friction,
         )
 
 
@@ -398,12 +401,19 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
     if "gravity" in data:
         gravity = _vector(src, "gravity", data["gravity"], 3)
     wrench = _vector(src, "wrench", data["wrench"], 6) if "wrench" in data else None
+    friction = None
+    if "friction" in data:
+        friction = _number(src, "friction", data["friction"])
+        if not 0 < friction <= 10:
+            raise InputError.at(src, "friction", f"μ = {friction:g} is out of range",
+                                "give the pad–object friction coefficient, 0 < μ ≤ 10 (rubber on steel: 0.5)")
+        warnings.append(f"{src}: friction μ = {friction:g} (the object's) replaces the profile's finger friction")
     if "description" in data and not isinstance(data["description"], str):
         raise InputError.at(src, "description", "expected text", "write description: some words")
     sq = Superquadric(a, eps, pos, R, name.strip())
     if pose_override is None:
         _check_above_palm(sq, src, "lambda" if has_lambda else "pose.position")
-    spec = ObjectSpec(sq, mass, gravity, wrench, euler, seq, str(path), tuple(warnings))
+    spec = ObjectSpec(sq, mass, gravity, wrench, euler, seq, str(path), tuple(warnings), friction)
     if pose_override is not None:
         pose = parse_pose(pose_override) if isinstance(pose_override, str) else pose_override
         spec = spec.with_pose(pose)

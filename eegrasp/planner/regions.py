@@ -340,6 +340,11 @@ def _link_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     return entry[1], entry[2], entry[3]
 
 
+def link_sample_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """(link names, (P, 3) collision sample points in their link's frame, (P,) owner index), cached per hand."""
+    return _link_points(hand)
+
+
 def penetrating_links(
     hand: Any, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str],
     poses: np.ndarray | None = None,

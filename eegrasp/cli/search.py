@@ -1,0 +1,203 @@
+"""`eegrasp search`: search palm placements for force-closure grasps; ranked plans as JSON Lines."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from eegrasp.cli.app import app
+from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.errors import InputError
+
+
+def parse_numbers(option: str, text: str, n: int, example: str, nonneg: bool = True) -> list[float]:
+    """`n` comma-separated finite numbers (≥ 0 when `nonneg`), else one exit-2 line naming the option."""
+    fix = f"write {option} {example}"
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != n:
+        raise InputError.at(option, repr(text), f"expected {n} comma-separated numbers, got {len(parts)}", fix)
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise InputError.at(option, repr(text), "not a list of numbers", fix) from None
+    if not all(math.isfinite(v) for v in vals):
+        raise InputError.at(option, repr(text), "NaN or infinite value", fix)
+    if nonneg and any(v < 0 for v in vals):
+        raise InputError.at(option, repr(text), "negative value", f"use values ≥ 0: {fix}")
+    return vals
+
+
+def _check_counts(budget: int | None, time_s: float | None, top: int, workers: int, perturbations: int,
+                  cone: float | None) -> None:
+    """Refuse counts and limits outside their domain (exit 2) before anything is read."""
+    if budget is not None and budget < 1:
+        raise InputError.at("--budget", None, f"{budget} candidates", "use at least 1 (default 2000)")
+    if time_s is not None and not (math.isfinite(time_s) and time_s > 0):
+        raise InputError.at("--time", None, f"{time_s} s", "give a positive number of seconds")
+    if top < 1:
+        raise InputError.at("--top", None, f"{top}", "use at least 1 (default 10)")
+    if not 1 <= workers <= 64:
+        raise InputError.at("--workers", None, f"{workers}", "use 1 to 64 processes")
+    if not 0 <= perturbations <= 1000:
+        raise InputError.at("--perturbations", None, f"{perturbations}", "use 0 to 1000 (default 8)")
+    if cone is not None and not (math.isfinite(cone) and 0 < cone <= 180):
+        raise InputError.at("--approach-cone", None, f"{cone} deg", "give a half-angle in (0, 180] degrees")
+
+
+def _space(approach: str | None, cone: float | None, near: str | None) -> Any:
+    """The search space from --approach/--approach-cone/--near (directions in the object frame)."""
+    import numpy as np
+
+    from eegrasp.search.candidates import Space
+
+    if near is not None:
+        mm, deg = parse_numbers("--near", near, 2, '"MM,DEG", e.g. "5,10"')
+        return Space(near=(mm * 1e-3, math.radians(deg)))
+    if approach is None and cone is None:
+        return Space()
+    if approach is not None:
+        d = np.array(parse_numbers("--approach", approach, 3, '"X,Y,Z" (object frame), e.g. "0,0,-1"', nonneg=False))
+        if not np.linalg.norm(d) > 0:
+            raise InputError.at("--approach", repr(approach), "zero vector", "give a direction, e.g. 0,0,-1")
+        d = d / np.linalg.norm(d)
+    else:  # around the approach the object file's pose already has: the palm axis in the object frame
+        d = None
+    return Space(cone=math.radians(cone if cone is not None else 180.0), direction=d)
+
+
+@app.command()
+def search(
+    profile: Annotated[Path, typer.Argument(metavar="HAND", help="Hand profile (with stiffness, friction, opposing finger).")],
+    obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (its pose: the load's frame, the --near centre).")],
+    budget: Annotated[int | None, typer.Option(help="Candidate poses to screen (default 2000; with --time: none).")] = None,
+    time_s: Annotated[float | None, typer.Option("--time", help="Search for this many seconds instead of a budget.")] = None,
+    top: Annotated[int, typer.Option(help="Grasps to print, best first.")] = 10,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
+    approach: Annotated[str | None, typer.Option(help='Approach direction "X,Y,Z" in the object frame (the hand moves along it).')] = None,
+    approach_cone: Annotated[float | None, typer.Option(help="Half-angle (deg) around --approach (default: the file pose's approach).")] = None,
+    near: Annotated[str | None, typer.Option(help='Search only within "MM,DEG" of the object file\'s pose.')] = None,
+    pose_noise: Annotated[str, typer.Option(help='Robust ranking: pose error σ "MM,DEG".')] = "2,3",
+    perturbations: Annotated[int, typer.Option(help="Robust ranking: perturbed re-plans per grasp (K).")] = 8,
+    workers: Annotated[int, typer.Option(help="Processes planning candidate batches (same output for any N).")] = 1,
+    validate: Annotated[bool, typer.Option(help="Replay each printed grasp in MuJoCo; add the verdict.")] = False,
+    summary: Annotated[Path | None, typer.Option(help="Write the search summary (JSON) here.")] = None,
+    samples: Annotated[int, typer.Option(help="Samples per fingertip workspace.")] = 120,
+    gap: Annotated[float, typer.Option(help="Surface band, mm.")] = 3.0,
+    cone_edges: Annotated[int, typer.Option(help="Edges of the friction pyramid.")] = 8,
+    contact_method: Annotated[str, typer.Option(help="Contact selection: exact | milp.")] = "exact",
+    contact_model: Annotated[str, typer.Option(help="Contact model: point | soft.")] = "point",
+    torsion_friction: Annotated[float | None, typer.Option(help="Soft-finger γ in m (default: the profile's).")] = None,
+    primitives: Annotated[Path | None, typer.Option(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")] = None,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
+    srdf: SrdfOpt = None,
+    package: PackageOpt = None,
+) -> None:
+    """Search where to put the hand: ranked force-closure grasps, one eegrasp/plan@1 document per line."""
+    _check_counts(budget, time_s, top, workers, perturbations, approach_cone)
+    mm, deg = parse_numbers("--pose-noise", pose_noise, 2, '"MM,DEG", e.g. "2,3"')
+    run_search(profile=profile, obj=obj, budget=budget, time_s=time_s, top=top, seed=seed,
+               space=_space(approach, approach_cone, near), noise=(mm * 1e-3, math.radians(deg)),
+               perturbations=perturbations, workers=workers, validate=validate, summary=summary,
+               plan_opts={"samples": samples, "gap": gap * 1e-3, "cone_edges": cone_edges, "seed": seed,
+                          "contact_method": contact_method, "contact_model": contact_model,
+                          "torsion_friction": torsion_friction, "require_force_closure": False},
+               primitives=primitives, output=output, srdf=srdf, packages=parse_packages(package))
+
+
+def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | None, top: int, seed: int,
+               space: Any, noise: tuple[float, float], perturbations: int, workers: int, validate: bool,
+               summary: Path | None, plan_opts: dict[str, Any], primitives: Path | None, output: Path | None,
+               srdf: Path | None, packages: dict[str, Path]) -> None:
+    """Load, search, (validate), print: the wiring behind `eegrasp search`."""
+    import hashlib
+
+    from eegrasp.hand import load_hand
+    from eegrasp.jsonio import write_atomic
+    from eegrasp.objects.io import load_object
+    from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings, primitive_columns
+    from eegrasp.planner.friction import with_object_friction
+    from eegrasp.search import SearchSettings, search as run
+    from eegrasp.search.output import grasp_document, jsonl, summary_document
+
+    plan_settings = PlanSettings(**plan_opts)
+    check_settings(plan_settings)
+    for path, what in ((output, "-o"), (summary, "--summary")):
+        if path is not None and not path.parent.is_dir():
+            raise InputError.at(path, None, f"its folder does not exist ({what})", "create it or pick another path")
+    if validate:
+        _require_sim()
+    hand = load_hand(profile, srdf=srdf, packages=packages)
+    check_hand(hand, plan_settings, profile)
+    spec = load_object(obj)
+    hand = with_object_friction(hand, spec.friction)
+    cols = _columns(hand, primitives, primitive_columns)
+    for w in (*hand.warnings, *spec.warnings):
+        sys.stderr.write(f"eegrasp: warning: {w}\n")
+    settings = SearchSettings(plan=plan_settings, budget=budget if budget is not None or time_s is not None else 2000,
+                              time_limit=time_s, top=top, seed=seed, space=space, pose_noise=noise,
+                              perturbations=perturbations, workers=workers)
+    result = _with_progress(lambda cb: run(hand, cols, spec.superquadric, spec.external_wrench(), settings, cb))
+    digest = hashlib.sha256(profile.read_bytes()).hexdigest()
+    docs = [grasp_document(g, k + 1, hand, str(profile), digest, spec, settings)
+            for k, g in enumerate(result.grasps)]
+    if validate:
+        from eegrasp.search.validate import validate_documents
+
+        validate_documents(docs, profile, srdf, packages, result.summary)
+    text = jsonl(docs)
+    if output is not None:
+        write_atomic(output, text)
+    else:
+        sys.stdout.write(text)
+    if summary is not None:
+        write_atomic(summary, summary_document(result.summary, hand, spec, settings, workers))
+    sys.stderr.write(_closing_line(result.summary) + "\n")
+
+
+def _columns(hand: Any, primitives: Path | None, primitive_columns: Any) -> Any:
+    """The primitive columns: given (--primitives) or extracted (cached by the profile's content)."""
+    if primitives is not None:
+        from eegrasp.primitives import load_primitives
+
+        return primitive_columns(load_primitives(primitives, hand).available, hand.n_actuators, primitives)
+    from eegrasp.primitives import extract_primitives
+
+    return primitive_columns(extract_primitives(hand).available, hand.n_actuators, "extracted primitives")
+
+
+def _with_progress(call: Any) -> Any:
+    """Run `call(progress)` with a rich progress bar on stderr when it is a terminal."""
+    if not sys.stderr.isatty():
+        return call(None)
+    from rich.console import Console
+    from rich.progress import Progress
+
+    with Progress(console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task("searching", total=None)
+        return call(lambda done, total: bar.update(task, completed=done, total=total))
+
+
+def _require_sim() -> None:
+    """--validate needs MuJoCo: exit 2 with the install hint before any work."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        raise InputError.at("--validate", None, "MuJoCo is not installed",
+                            "pip install 'eegrasp-planner[sim]'") from None
+
+
+def _closing_line(s: dict[str, Any]) -> str:
+    """The one-line summary on stderr: tried, found, returned, the main rejections, time."""
+    rej = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in s["rejected"].items() if v)
+    line = (f"eegrasp: search: {s['candidates']} candidates, {s['planned']} planned, {s['grasps_found']} "
+            f"force-closure grasps, {s['returned']} printed ({rej}) in {s['time_s']['total']:.2f} s")
+    if "validation" in s:
+        v = s["validation"]
+        line += f"; held in simulation: {v['held']}/{v['validated']}"
+    if s.get("why_empty"):
+        line += f"; {s['why_empty']}"
+    return line

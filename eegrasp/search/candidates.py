@@ -1,0 +1,142 @@
+"""Candidate object poses in the palm frame (where the arm should put the hand), generated in order.
+
+Surface approach (Simox's ApproachMovementSurfaceNormal idea): pick a point s on the superquadric
+with outward normal n (object frame); the hand approaches along the inward normal −n with its
+approach axis u (HandCache) through s, rolled by ψ about that axis; the stand-off is the depth δ of
+the hand's grasp centre g behind s along −n (g_obj = s − δ n). Each approach (s, n, ψ) is tried at
+`depths` stand-offs spanning the object's width along n, from just outside (−¼ width: the sweeps
+reach in front of the surface) to the far side; the screen later keeps, per approach, the deepest
+stand-offs where no link of the open hand touches the object ("back off until nothing touches")
+and the sweeps still reach it.
+
+Surface points: the six face centres (±a_k along the object axes, with rolls 0°, 90°, 180°, 270°)
+come first — the approaches a person tries first, and the ones where symmetric hands touch the object
+simultaneously — then points uniform in the superquadric's parameters (η, ω) with uniform rolls,
+from the seeded generator. `--approach-cone` keeps approaches within a cone around a direction.
+
+Near mode (`--near MM,DEG`): the file's pose first, then random perturbations of it (translation
+uniform in a ±MM cube, rotation about a uniform axis by up to DEG).
+
+Candidate i depends only on (seed, i): a longer budget extends the list without changing its prefix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from eegrasp import rotations
+from eegrasp.objects.superquadric import Superquadric
+
+PRINCIPAL_ROLLS = (0.0, 0.5 * np.pi, np.pi, 1.5 * np.pi)
+BATCH = 4096  # random surface samples drawn per round when an approach cone rejects most of them
+
+
+@dataclass(frozen=True)
+class Space:
+    """The search space: how candidates are made (the CLI options, in SI units)."""
+
+    depths: int = 12  # stand-offs per approach
+    cone: float = np.pi  # rad: half-angle around `direction` (π: every approach)
+    direction: np.ndarray | None = None  # object frame, the direction the hand moves (unit)
+    near: tuple[float, float] | None = None  # (m, rad) around the file's pose
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """A block of candidate poses: object → palm rotations and positions, and what made them."""
+
+    index: np.ndarray  # (C,) global candidate numbers
+    rotation: np.ndarray  # (C, 3, 3) object → palm
+    position: np.ndarray  # (C, 3) object centre in the palm frame
+    approach: np.ndarray  # (C,) approach number (candidates of one approach differ only in depth)
+    depth: np.ndarray  # (C,) δ (m), NaN in near mode
+
+    def __len__(self) -> int:
+        return int(self.index.shape[0])
+
+
+def _approach_pool(shape: Superquadric, rng: np.random.Generator, count: int, space: Space) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray]:
+    """The first `count` approaches: surface points (k, 3), outward normals (k, 3), rolls (k,)."""
+    a = np.asarray(shape.a, float)
+    pts, nrm, rolls = [], [], []
+    for k in range(3):
+        for sgn in (1.0, -1.0):
+            e = np.zeros(3)
+            e[k] = sgn
+            for psi in PRINCIPAL_ROLLS:
+                pts.append(e * a)
+                nrm.append(e)
+                rolls.append(psi)
+    P, N, Psi = np.array(pts), np.array(nrm), np.array(rolls)
+    keep = _in_cone(N, space)
+    P, N, Psi = P[keep], N[keep], Psi[keep]
+    out_p, out_n, out_r = [P], [N], [Psi]
+    have = len(P)
+    rounds = 0
+    while have < count and rounds < 64:
+        eta = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, BATCH)
+        omega = rng.uniform(-np.pi, np.pi, BATCH)
+        psi = rng.uniform(0.0, 2.0 * np.pi, BATCH)
+        p = shape.surface_object(eta, omega)
+        n = shape.normals_object(p)
+        ok = _in_cone(n, space)
+        out_p.append(p[ok])
+        out_n.append(n[ok])
+        out_r.append(psi[ok])
+        have += int(ok.sum())
+        rounds += 1
+    return (np.concatenate(out_p)[:count], np.concatenate(out_n)[:count], np.concatenate(out_r)[:count])
+
+
+def _in_cone(normals: np.ndarray, space: Space) -> np.ndarray:
+    """Approaches (along −n) within the cone around `space.direction`."""
+    if space.direction is None or space.cone >= np.pi:
+        return np.ones(len(normals), dtype=bool)
+    cos = -normals @ np.asarray(space.direction, float)
+    return cos >= np.cos(space.cone) - 1e-12
+
+
+def widths(shape: Superquadric, normals: np.ndarray) -> np.ndarray:
+    """The object's width along each normal (support function both ways), (k,)."""
+    return shape.support(normals) + shape.support(-normals)
+
+
+def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray, seed: int, budget: int,
+                       space: Space) -> Candidates:
+    """The first `budget` surface-approach candidates (shape at the identity pose = object frame)."""
+    n_app = -(-budget // space.depths)
+    rng = np.random.default_rng([seed, 0x5EA2C4])
+    P, N, Psi = _approach_pool(shape, rng, n_app, space)
+    n_app = len(P)
+    # palm → object rotation: approach axis onto −n, then the roll about −n
+    A = rotations.axis_angle(-N, Psi) @ rotations.align(axis, -N)
+    R = np.transpose(A, (0, 2, 1))  # object → palm
+    frac = -0.25 + 1.25 * np.arange(space.depths) / max(space.depths - 1, 1)
+    delta = widths(shape, N)[:, None] * frac[None, :]  # (k, H)
+    g_obj = P[:, None, :] - delta[..., None] * N[:, None, :]  # (k, H, 3)
+    pos = centre[None, None, :] - np.einsum("kij,khj->khi", R, g_obj)
+    C = min(budget, n_app * space.depths)
+    return Candidates(
+        index=np.arange(C),
+        rotation=np.repeat(R, space.depths, axis=0)[:C],
+        position=pos.reshape(-1, 3)[:C],
+        approach=np.repeat(np.arange(n_app), space.depths)[:C],
+        depth=delta.reshape(-1)[:C],
+    )
+
+
+def near_candidates(rotation: np.ndarray, position: np.ndarray, seed: int, budget: int, space: Space) -> Candidates:
+    """The file's pose, then `budget − 1` random perturbations within ±mm, ±deg (`space.near`)."""
+    assert space.near is not None
+    dx, dth = space.near
+    rng = np.random.default_rng([seed, 0x4EA2])
+    n = max(budget - 1, 0)
+    shift = rng.uniform(-dx, dx, size=(n, 3))
+    dR = rotations.random_rotations(rng, n, dth)
+    R = np.concatenate([np.asarray(rotation, float)[None], dR @ np.asarray(rotation, float)])[:budget]
+    p = np.concatenate([np.asarray(position, float)[None], np.asarray(position, float) + shift])[:budget]
+    C = len(R)
+    return Candidates(np.arange(C), R, p, np.arange(C), np.full(C, np.nan))

@@ -1,0 +1,240 @@
+"""`search()`: candidates → batched screen → the planner on survivors → robust ranking.
+
+The library entry point the CLI calls. Work proceeds in fixed blocks of candidates (the budget, or
+until the time limit): each block is generated, screened in numpy, and its survivors (per approach,
+the deepest stand-offs that pass) are planned, in a process pool when `workers > 1`. Force-closure
+grasps are ranked by their nominal ε; the best `top + top//2 + 2` are re-planned under K pose
+perturbations and the final order is robust: probability of force closure, then the 25th percentile
+of ε, then the nominal ε, then the candidate number (deterministic ties).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from eegrasp.objects.superquadric import Superquadric
+from eegrasp.planner.pipeline import Planner, PlanResult, PlanSettings, PrimitiveColumn
+from eegrasp.search.candidates import Candidates, Space, near_candidates, surface_candidates
+from eegrasp.search.evaluate import (
+    GRASP,
+    PLAN_REASONS,
+    SCREEN_REASON_NAMES,
+    Context,
+    Robust,
+    plan_many,
+    robust_many,
+)
+from eegrasp.search.handcache import build_hand_cache
+from eegrasp.search.pool import Pool
+from eegrasp.search.screen import SCREEN_REASONS, deepest_per_approach, screen
+
+ROBUST_METRIC = ("robust: fraction of K perturbed poses (object shifted N(0, sigma_mm) per axis and turned "
+                 "N(0, sigma_deg) about a uniform axis through its centre) that still give a force-closure "
+                 "grasp without collision, then the 25th percentile of epsilon over them (0 where none); "
+                 "ties: nominal epsilon, then candidate number")
+PLAN_BATCH = 8  # survivors per pool job
+MAX_TIME_CANDIDATES = 10_000_000  # --time: the candidate list is this long, searched until the time is up
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """Every knob of a search (the CLI options, SI units)."""
+
+    plan: PlanSettings = field(default_factory=PlanSettings)
+    budget: int | None = 2000  # candidate poses screened; None: until `time_limit`
+    time_limit: float | None = None  # s
+    top: int = 10
+    seed: int = 0
+    space: Space = field(default_factory=Space)
+    pose_noise: tuple[float, float] = (0.002, math.radians(3.0))  # (m, rad) σ of the perturbations
+    perturbations: int = 8  # K
+    per_approach: int = 2  # stand-offs planned per approach
+    workers: int = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    """One ranked grasp: the candidate, its pose, the plan there and its robust figures."""
+
+    candidate: int
+    approach: int
+    depth: float  # m, NaN in near mode
+    rotation: np.ndarray  # object → palm
+    position: np.ndarray
+    wrench: np.ndarray
+    result: PlanResult
+    robust: Robust
+
+
+@dataclass
+class SearchResult:
+    """The ranked grasps and the summary (counters by reason, times, rates)."""
+
+    grasps: list[Grasp]
+    summary: dict[str, Any]
+
+
+def make_context(hand: Any, columns: tuple[PrimitiveColumn, ...], sq: Superquadric, wrench: np.ndarray,
+                 settings: SearchSettings) -> Context:
+    """The pose-independent search context (hand cache built once; the load moved to the object frame)."""
+    cache = build_hand_cache(hand, settings.plan.samples, settings.plan.seed)
+    shape = Superquadric(sq.a, sq.eps, name=sq.name)
+    R = np.asarray(sq.rotation, float)
+    w = np.asarray(wrench, float)
+    w_obj = np.concatenate([R.T @ w[:3], R.T @ w[3:]])
+    return Context(hand, tuple(columns), cache, shape, sq.name, w_obj, Planner(settings.plan))
+
+
+def _block(ctx: Context, sq: Superquadric, s: SearchSettings, lo: int, hi: int) -> Candidates:
+    """Candidates lo … hi−1 (generated as a prefix, then sliced: the list never depends on blocks)."""
+    if s.space.near is not None:
+        full = near_candidates(sq.rotation, sq.position, s.seed, hi, s.space)
+    else:
+        full = surface_candidates(ctx.shape, ctx.cache.axis, ctx.cache.centre, s.seed, hi, s.space)
+    sl = slice(lo, len(full))
+    return Candidates(full.index[sl], full.rotation[sl], full.position[sl], full.approach[sl], full.depth[sl])
+
+
+class _Run:
+    """Mutable state of one search: counters, timers, grasps found so far."""
+
+    def __init__(self, settings: SearchSettings) -> None:
+        self.s = settings
+        self.t0 = time.perf_counter()
+        self.times = dict.fromkeys(("hand_cache", "candidates", "screen", "plan", "robust"), 0.0)
+        self.rejected = dict.fromkeys((*SCREEN_REASON_NAMES, *PLAN_REASONS, "shallower_standoff"), 0)
+        self.tried = 0
+        self.planned = 0
+        self.found: dict[int, tuple[PlanResult, np.ndarray, np.ndarray, int, float]] = {}
+        self.first_fc: float | None = None
+
+    def lap(self, stage: str, since: float) -> float:
+        now = time.perf_counter()
+        self.times[stage] += now - since
+        return now
+
+    def out_of_time(self) -> bool:
+        return self.s.time_limit is not None and time.perf_counter() - self.t0 >= self.s.time_limit
+
+
+def _screen_and_plan(run: _Run, ctx: Context, pool: Pool, cand: Candidates) -> None:
+    """Screen one block, plan its survivors (in the pool), record every outcome."""
+    t = time.perf_counter()
+    sc = screen(ctx.cache, ctx.shape, cand, ctx.planner.settings.gap)
+    run.tried += len(cand)
+    for code, name in SCREEN_REASONS.items():
+        run.rejected[name] += int(np.count_nonzero(sc.code == code))
+    chosen = deepest_per_approach(cand, sc.code == 0, run.s.per_approach)
+    run.rejected["shallower_standoff"] += int(np.count_nonzero(sc.code == 0)) - len(chosen)
+    t = run.lap("screen", t)
+    jobs = [(cand.index[chosen[k:k + PLAN_BATCH]], cand.rotation[chosen[k:k + PLAN_BATCH]],
+             cand.position[chosen[k:k + PLAN_BATCH]]) for k in range(0, len(chosen), PLAN_BATCH)]
+    where = {int(cand.index[j]): j for j in chosen}
+    for batch in pool.map(plan_many, jobs):
+        for i, cat, res in batch:
+            run.planned += 1
+            if cat != GRASP:
+                run.rejected[cat] += 1
+                continue
+            j = where[i]
+            run.found[i] = (res, cand.rotation[j], cand.position[j], int(cand.approach[j]), float(cand.depth[j]))
+            if run.first_fc is None:
+                run.first_fc = time.perf_counter() - run.t0
+    run.lap("plan", t)
+
+
+def _rank(run: _Run, ctx: Context, pool: Pool) -> list[Grasp]:
+    """Nominal order by ε, robust re-planning of the best few, the final robust order."""
+    s = run.s
+    t = time.perf_counter()
+    nominal = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
+    best = nominal[: s.top + s.top // 2 + 2] if s.top > 0 else []
+    jobs = [(s.seed, s.perturbations, s.pose_noise, np.array(best[k:k + 2]),
+             np.array([run.found[i][1] for i in best[k:k + 2]]), np.array([run.found[i][2] for i in best[k:k + 2]]))
+            for k in range(0, len(best), 2)]
+    robust = {i: r for batch in pool.map(robust_many, jobs) for i, r in batch}
+    order = sorted(best, key=lambda i: (-robust[i].fc_probability, -robust[i].epsilon_q25,
+                                        -run.found[i][0].margin, i))
+    run.lap("robust", t)
+    out = []
+    for i in order[: s.top]:
+        res, R, p, app, depth = run.found[i]
+        out.append(Grasp(i, app, depth, R, p, ctx.wrench(R), res, robust[i]))
+    return out
+
+
+def search(hand: Any, columns: tuple[PrimitiveColumn, ...], sq: Superquadric, wrench: np.ndarray,
+           settings: SearchSettings | None = None, progress: Callable[[int, int], None] | None = None
+           ) -> SearchResult:
+    """Search object poses (where the hand should be placed) for force-closure grasps, ranked robustly.
+
+    `sq` is the object at the file's pose (its frame fixes the load's direction and the `--near`
+    centre); `wrench` the load there (palm frame). `progress(done, total)` is called after each block.
+    """
+    s = settings or SearchSettings()
+    run = _Run(s)
+    t = time.perf_counter()
+    ctx = make_context(hand, columns, sq, wrench, s)
+    if s.space.direction is None and s.space.cone < np.pi:  # around the file pose's own approach
+        d = np.asarray(sq.rotation, float).T @ ctx.cache.axis
+        s = dataclasses.replace(s, space=dataclasses.replace(s.space, direction=d))
+        run.s = s
+    run.lap("hand_cache", t)
+    total = s.budget if s.budget is not None else MAX_TIME_CANDIDATES
+    block = s.space.depths * 64
+    with Pool(ctx, s.workers) as pool:
+        for lo in range(0, total, block):
+            if run.out_of_time():
+                break
+            t = time.perf_counter()
+            cand = _block(ctx, sq, s, lo, min(lo + block, total))
+            run.lap("candidates", t)
+            if len(cand) == 0:
+                break
+            _screen_and_plan(run, ctx, pool, cand)
+            if progress is not None:
+                progress(run.tried, total)
+        grasps = _rank(run, ctx, pool)
+    return SearchResult(grasps, _summary(run, grasps))
+
+
+def _summary(run: _Run, grasps: list[Grasp]) -> dict[str, Any]:
+    """Counters by reason, times per stage, rates (Simox-style)."""
+    total = time.perf_counter() - run.t0
+    s = run.s
+    out: dict[str, Any] = {
+        "candidates": run.tried,
+        "screen_passed": run.tried - sum(run.rejected[k] for k in SCREEN_REASON_NAMES),
+        "planned": run.planned,
+        "rejected": dict(run.rejected),
+        "grasps_found": len(run.found),
+        "returned": len(grasps),
+        "robust": {"metric": ROBUST_METRIC, "perturbations": s.perturbations,
+                   "pose_noise": {"mm": s.pose_noise[0] * 1e3, "deg": math.degrees(s.pose_noise[1])},
+                   "evaluated": min(len(run.found), s.top + s.top // 2 + 2) if s.top > 0 else 0},
+        "time_s": {**{k: round(v, 4) for k, v in run.times.items()}, "total": round(total, 4)},
+        "rates": {
+            "screened_per_s": round(run.tried / run.times["screen"], 1) if run.times["screen"] > 0 else None,
+            "grasps_per_s": round(len(run.found) / total, 2) if total > 0 else None,
+            "first_grasp_s": None if run.first_fc is None else round(run.first_fc, 4),
+        },
+    }
+    if not grasps:
+        out["why_empty"] = why_empty(run)
+    return out
+
+
+def why_empty(run: _Run) -> str:
+    """One line: why no grasp was found (the dominant rejection reasons)."""
+    if run.tried == 0:
+        return "no candidate poses were tried (budget or time too small)"
+    top = sorted(((v, k) for k, v in run.rejected.items() if v), reverse=True)[:3]
+    parts = ", ".join(f"{k.replace('_', ' ')}: {v}" for v, k in top)
+    return f"no force-closure grasp among {run.tried} candidate poses ({parts})"
