@@ -18,9 +18,9 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from eegrasp.cli import check, extract, plan, search, send, show, simulate  # noqa: F401  (register the commands)
-from eegrasp.cli.app import app
-from eegrasp.errors import EegraspError
+from eegrasp.cli import check, extract, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
+from eegrasp.cli.app import app  # noqa: E402
+from eegrasp.errors import EegraspError  # noqa: E402
 
 __all__ = ["app", "main"]
 

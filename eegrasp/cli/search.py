@@ -69,30 +69,35 @@ def _space(approach: str | None, cone: float | None, near: str | None) -> Any:
     return Space(cone=math.radians(cone if cone is not None else 180.0), direction=d)
 
 
+Opt = typer.Option
+
+
 @app.command()
 def search(
-    profile: Annotated[Path, typer.Argument(metavar="HAND", help="Hand profile (with stiffness, friction, opposing finger).")],
-    obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (its pose: the load's frame, the --near centre).")],
-    budget: Annotated[int | None, typer.Option(help="Candidate poses to screen (default 2000; with --time: none).")] = None,
-    time_s: Annotated[float | None, typer.Option("--time", help="Search for this many seconds instead of a budget.")] = None,
-    top: Annotated[int, typer.Option(help="Grasps to print, best first.")] = 10,
-    seed: Annotated[int, typer.Option(help="Seed of every random choice.")] = 0,
-    approach: Annotated[str | None, typer.Option(help='Approach direction "X,Y,Z" in the object frame (the hand moves along it).')] = None,
-    approach_cone: Annotated[float | None, typer.Option(help="Half-angle (deg) around --approach (default: the file pose's approach).")] = None,
-    near: Annotated[str | None, typer.Option(help='Search only within "MM,DEG" of the object file\'s pose.')] = None,
-    pose_noise: Annotated[str, typer.Option(help='Robust ranking: pose error σ "MM,DEG".')] = "2,3",
-    perturbations: Annotated[int, typer.Option(help="Robust ranking: perturbed re-plans per grasp (K).")] = 8,
-    workers: Annotated[int, typer.Option(help="Processes planning candidate batches (same output for any N).")] = 1,
-    validate: Annotated[bool, typer.Option(help="Replay each printed grasp in MuJoCo; add the verdict.")] = False,
-    summary: Annotated[Path | None, typer.Option(help="Write the search summary (JSON) here.")] = None,
-    samples: Annotated[int, typer.Option(help="Samples per fingertip workspace.")] = 120,
-    gap: Annotated[float, typer.Option(help="Surface band, mm.")] = 3.0,
-    cone_edges: Annotated[int, typer.Option(help="Edges of the friction pyramid.")] = 8,
-    contact_method: Annotated[str, typer.Option(help="Contact selection: exact | milp.")] = "exact",
-    contact_model: Annotated[str, typer.Option(help="Contact model: point | soft.")] = "point",
-    torsion_friction: Annotated[float | None, typer.Option(help="Soft-finger γ in m (default: the profile's).")] = None,
-    primitives: Annotated[Path | None, typer.Option(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")] = None,
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
+    profile: Annotated[Path, typer.Argument(metavar="HAND", help="Hand profile (stiffness, friction, thumb).")],
+    obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (its pose: load frame, --near centre).")],
+    budget: Annotated[int | None, Opt(help="Candidate poses to screen (default 2000; none with --time).")] = None,
+    time_s: Annotated[float | None, Opt("--time", help="Search for this many seconds instead of a budget.")] = None,
+    top: Annotated[int, Opt(help="Grasps to print, best first.")] = 10,
+    seed: Annotated[int, Opt(help="Seed of every random choice.")] = 0,
+    approach: Annotated[str | None, Opt(help='Approach "X,Y,Z", object frame (the hand moves along it).')] = None,
+    approach_cone: Annotated[float | None, Opt(help="Half-angle (deg) around --approach (default: the file pose's).")
+                             ] = None,
+    near: Annotated[str | None, Opt(help='Search only within "MM,DEG" of the object file\'s pose.')] = None,
+    pose_noise: Annotated[str, Opt(help='Robust ranking: pose error σ "MM,DEG".')] = "2,3",
+    perturbations: Annotated[int, Opt(help="Robust ranking: perturbed re-plans per grasp (K).")] = 8,
+    workers: Annotated[int, Opt(help="Processes planning candidate batches (same output for any N).")] = 1,
+    validate: Annotated[bool, Opt(help="Replay each printed grasp in MuJoCo; add the verdict.")] = False,
+    summary: Annotated[Path | None, Opt(help="Write the search summary (JSON) here.")] = None,
+    samples: Annotated[int, Opt(help="Samples per fingertip workspace.")] = 120,
+    gap: Annotated[float, Opt(help="Surface band, mm.")] = 3.0,
+    cone_edges: Annotated[int, Opt(help="Edges of the friction pyramid.")] = 8,
+    contact_method: Annotated[str, Opt(help="Contact selection: exact | milp.")] = "exact",
+    contact_model: Annotated[str, Opt(help="Contact model: point | soft.")] = "point",
+    torsion_friction: Annotated[float | None, Opt(help="Soft-finger γ in m (default: the profile's).")] = None,
+    primitives: Annotated[Path | None, Opt(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")
+                          ] = None,
+    output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
 ) -> None:
@@ -118,9 +123,10 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     from eegrasp.hand import load_hand
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object
-    from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings, primitive_columns
     from eegrasp.planner.friction import with_object_friction
-    from eegrasp.search import SearchSettings, search as run
+    from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings, primitive_columns
+    from eegrasp.search import SearchSettings
+    from eegrasp.search import search as run
     from eegrasp.search.output import grasp_document, jsonl, summary_document
 
     plan_settings = PlanSettings(**plan_opts)

@@ -4,15 +4,19 @@ Surface approach (Simox's ApproachMovementSurfaceNormal idea): pick a point s on
 with outward normal n (object frame); the hand approaches along the inward normal −n with its
 approach axis u (HandCache) through s, rolled by ψ about that axis; the stand-off is the depth δ of
 the hand's grasp centre g behind s along −n (g_obj = s − δ n). Each approach (s, n, ψ) is tried at
-`depths` stand-offs spanning the object's width along n, from just outside (−¼ width: the sweeps
-reach in front of the surface) to the far side; the screen later keeps, per approach, the deepest
-stand-offs where no link of the open hand touches the object ("back off until nothing touches")
-and the sweeps still reach it.
+`depths` stand-offs: the centred one (g at the foot of the object centre on the approach line,
+δ = s·n: face-centre approaches put g at the centre) and the rest spanning the object's width along
+n, from just outside (−¼ width: the sweeps reach in front of the surface) to the far side; the
+screen later keeps, per approach, the deepest stand-offs where no link of the open hand touches
+the object ("back off until nothing touches") and the sweeps still reach it.
 
 Surface points: the six face centres (±a_k along the object axes, with rolls 0°, 90°, 180°, 270°)
 come first — the approaches a person tries first, and the ones where symmetric hands touch the object
 simultaneously — then points uniform in the superquadric's parameters (η, ω) with uniform rolls,
 from the seeded generator. `--approach-cone` keeps approaches within a cone around a direction.
+The random approaches' line passes beside the hand's grasp centre by a random offset (uniform in
+a disc of 0.3 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
+the centre, and the hand's best grip is rarely exactly on its workspace centroid.
 
 Near mode (`--near MM,DEG`): the file's pose first, then random perturbations of it (translation
 uniform in a ±MM cube, rotation about a uniform axis by up to DEG).
@@ -38,6 +42,7 @@ class Space:
     """The search space: how candidates are made (the CLI options, in SI units)."""
 
     depths: int = 12  # stand-offs per approach
+    lateral: float = 0.3  # random approaches: the line passes up to this × the hand's reach beside the grasp centre
     cone: float = np.pi  # rad: half-angle around `direction` (π: every approach)
     direction: np.ndarray | None = None  # object frame, the direction the hand moves (unit)
     near: tuple[float, float] | None = None  # (m, rad) around the file's pose
@@ -58,8 +63,9 @@ class Candidates:
 
 
 def _approach_pool(shape: Superquadric, rng: np.random.Generator, count: int, space: Space) -> tuple[
-        np.ndarray, np.ndarray, np.ndarray]:
-    """The first `count` approaches: surface points (k, 3), outward normals (k, 3), rolls (k,)."""
+        np.ndarray, np.ndarray, np.ndarray, int]:
+    """The first `count` approaches: surface points (k, 3), outward normals (k, 3), rolls (k,), and how
+    many of them are principal (face-centre) approaches."""
     a = np.asarray(shape.a, float)
     pts, nrm, rolls = [], [], []
     for k in range(3):
@@ -79,16 +85,30 @@ def _approach_pool(shape: Superquadric, rng: np.random.Generator, count: int, sp
     while have < count and rounds < 64:
         eta = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, BATCH)
         omega = rng.uniform(-np.pi, np.pi, BATCH)
-        psi = rng.uniform(0.0, 2.0 * np.pi, BATCH)
-        p = shape.surface_object(eta, omega)
-        n = shape.normals_object(p)
-        ok = _in_cone(n, space)
-        out_p.append(p[ok])
-        out_n.append(n[ok])
-        out_r.append(psi[ok])
+        roll = rng.uniform(0.0, 2.0 * np.pi, BATCH)
+        sp = shape.surface_object(eta, omega)
+        sn = shape.normals_object(sp)
+        ok = _in_cone(sn, space)
+        out_p.append(sp[ok])
+        out_n.append(sn[ok])
+        out_r.append(roll[ok])
         have += int(ok.sum())
         rounds += 1
-    return (np.concatenate(out_p)[:count], np.concatenate(out_n)[:count], np.concatenate(out_r)[:count])
+    return (np.concatenate(out_p)[:count], np.concatenate(out_n)[:count], np.concatenate(out_r)[:count],
+            min(len(P), count))
+
+
+def _lateral(axis: np.ndarray, count: int, radius: float, principal: int, seed: int) -> np.ndarray:
+    """(count, 3) palm-frame offsets ⊥ the approach axis, uniform in a disc; none for the principal ones."""
+    rng = np.random.default_rng([seed, 0x1A7])
+    r = radius * np.sqrt(rng.uniform(0.0, 1.0, count))
+    th = rng.uniform(0.0, 2.0 * np.pi, count)
+    e1 = np.cross(axis, np.eye(3)[int(np.argmin(np.abs(axis)))])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    off = (r * np.cos(th))[:, None] * e1 + (r * np.sin(th))[:, None] * e2
+    off[:principal] = 0.0
+    return off
 
 
 def _in_cone(normals: np.ndarray, space: Space) -> np.ndarray:
@@ -104,20 +124,24 @@ def widths(shape: Superquadric, normals: np.ndarray) -> np.ndarray:
     return shape.support(normals) + shape.support(-normals)
 
 
-def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray, seed: int, budget: int,
-                       space: Space) -> Candidates:
+def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray, reach: float, seed: int,
+                       budget: int, space: Space) -> Candidates:
     """The first `budget` surface-approach candidates (shape at the identity pose = object frame)."""
     n_app = -(-budget // space.depths)
     rng = np.random.default_rng([seed, 0x5EA2C4])
-    P, N, Psi = _approach_pool(shape, rng, n_app, space)
+    P, N, Psi, n_principal = _approach_pool(shape, rng, n_app, space)
     n_app = len(P)
     # palm → object rotation: approach axis onto −n, then the roll about −n
     A = rotations.axis_angle(-N, Psi) @ rotations.align(axis, -N)
     R = np.transpose(A, (0, 2, 1))  # object → palm
-    frac = -0.25 + 1.25 * np.arange(space.depths) / max(space.depths - 1, 1)
-    delta = widths(shape, N)[:, None] * frac[None, :]  # (k, H)
+    h = max(space.depths - 1, 1)
+    frac = -0.25 + 1.25 * np.arange(h) / max(h - 1, 1)
+    delta = widths(shape, N)[:, None] * frac[None, :]  # (k, H − 1) spread over the width
+    centred = np.sum(P * N, axis=1)[:, None]  # the grasp centre at the foot of the object centre on the line
+    delta = np.concatenate([centred, delta], axis=1)[:, : space.depths]
     g_obj = P[:, None, :] - delta[..., None] * N[:, None, :]  # (k, H, 3)
-    pos = centre[None, None, :] - np.einsum("kij,khj->khi", R, g_obj)
+    pos = (centre + _lateral(axis, n_app, reach * space.lateral, n_principal, seed))[:, None, :] - np.einsum(
+        "kij,khj->khi", R, g_obj)
     C = min(budget, n_app * space.depths)
     return Candidates(
         index=np.arange(C),

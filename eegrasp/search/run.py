@@ -97,7 +97,7 @@ def _block(ctx: Context, sq: Superquadric, s: SearchSettings, lo: int, hi: int) 
     if s.space.near is not None:
         full = near_candidates(sq.rotation, sq.position, s.seed, hi, s.space)
     else:
-        full = surface_candidates(ctx.shape, ctx.cache.axis, ctx.cache.centre, s.seed, hi, s.space)
+        full = surface_candidates(ctx.shape, ctx.cache.axis, ctx.cache.centre, ctx.cache.reach, s.seed, hi, s.space)
     sl = slice(lo, len(full))
     return Candidates(full.index[sl], full.rotation[sl], full.position[sl], full.approach[sl], full.depth[sl])
 

@@ -1,0 +1,266 @@
+"""`eegrasp search`: analytic grasps found, every document a valid plan, determinism, bad input.
+
+Budgets are small so the whole file stays within a few tens of seconds; the search itself is
+deterministic, so a small budget gives the same answer every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eegrasp.hand import load_hand
+from eegrasp.objects.io import load_object
+from eegrasp.objects.superquadric import Superquadric
+from eegrasp.planner.pipeline import PlanSettings, PrimitiveColumn, check_hand
+from eegrasp.search import SearchSettings, search
+from eegrasp.search.candidates import Space
+from eegrasp.search.evaluate import robust_many
+from eegrasp.search.output import grasp_document, jsonl
+from eegrasp.search.run import make_context
+from tests.conftest import OBJECTS, PROFILES, run_cli
+from tests.plan_rules import assert_valid
+
+G = 9.80665
+
+
+def heri_columns(hand) -> tuple[PrimitiveColumn, ...]:
+    """HERI II's five primitives (a trig per finger, pinchTight[finger_2, thumb]) without extracting."""
+    up = np.asarray(hand.actuator_upper, float)
+    cols = [PrimitiveColumn(f"trig[{f.name}]", "trig", (f.name,), np.eye(4)[i] * up[i])
+            for i, f in enumerate(hand.fingers)]
+    cols.append(PrimitiveColumn("pinchTight[finger_2,thumb]", "pinchTight", ("finger_2", "thumb"),
+                                np.array([0.0, 0.9, 0.0, 0.52])))
+    return tuple(cols)
+
+
+@pytest.fixture(scope="module")
+def heri():
+    return load_hand(PROFILES / "heri_ii.yaml")
+
+
+def _docs(hand, cols, spec, settings, profile="profiles/heri_ii.yaml"):
+    res = search(hand, cols, spec.superquadric, spec.external_wrench(), settings)
+    docs = [grasp_document(g, k + 1, hand, profile, "0" * 64, spec, settings) for k, g in enumerate(res.grasps)]
+    return res, docs
+
+
+def test_parallel_gripper_finds_the_antipodal_face_centre_grasp_first():
+    """Soft pads on a 30 × 20 × 40 mm box: the best grasp squeezes the two faces 30 mm apart at their centres.
+
+    Hand-computed ε (soft contacts, ρ = a_max = 0.02, m = 8, μ = 0.8, γ = 0.003): the jaws press ±y faces
+    (b = 0.01) with n = ∓e_y. Along a pure y-moment, only the torsion wrenches reach: ε ≤ γ/ρ = 0.15;
+    the facets through the ±γ torsion pairs and the friction edges give ε = γ/ρ · μ/√(μ² + (γ/ρ)²·…)
+    — rather than rely on that, the value is computed below from the definition with qhull on the
+    test's own wrenches (independent of the planner's closure module) and compared.
+    """
+    hand = load_hand(PROFILES / "two_finger.yaml")
+    settings = PlanSettings(contact_model="soft")
+    check_hand(hand, settings, "two_finger")
+    sq = Superquadric(np.array([0.015, 0.01, 0.02]), np.array([0.1, 0.1]), np.array([0.0, 0.0, 0.1]), np.eye(3), "box")
+    cols = _jaw_columns(hand)
+    s = SearchSettings(plan=settings, budget=24 * 12, top=3, pose_noise=(0.0, 0.0), perturbations=0, per_approach=12)
+    res = search(hand, cols, sq, np.array([0, 0, -0.1 * G, 0, 0, 0]), s)
+    assert res.grasps, res.summary
+    best = res.grasps[0]
+    pts = np.array([c.point for c in best.result.contacts])
+    obj_pts = (pts - best.position) @ best.rotation  # contact points in the box's own frame
+    # antipodal face centres: both contacts on one pair of opposite faces, at their centres
+    axis = int(np.argmax(np.abs(obj_pts[0])))
+    a = sq.a
+    assert np.allclose(np.abs(obj_pts[:, axis]), a[axis], atol=1e-5)
+    others = [k for k in range(3) if k != axis]
+    assert np.allclose(obj_pts[:, others], 0.0, atol=1e-5)
+    assert np.sign(obj_pts[0, axis]) == -np.sign(obj_pts[1, axis])
+    eps = _soft_epsilon(obj_pts, -np.sign(obj_pts[:, axis])[:, None] * np.eye(3)[axis], mu=0.8, gamma=0.003,
+                        rho=float(a.max()), m=8)
+    assert best.result.margin == pytest.approx(eps, rel=1e-6)
+    # no other grasp found beats it
+    assert all(g.result.margin <= best.result.margin + 1e-12 for g in res.grasps)
+
+
+def _jaw_columns(hand) -> tuple[PrimitiveColumn, ...]:
+    """The gripper's one primitive: both jaws closed."""
+    return (PrimitiveColumn("close", "singleJointMultipleTips_2", ("left", "right"),
+                            np.array([hand.actuator_upper[0]])),)
+
+
+def _soft_epsilon(p, n, mu, gamma, rho, m):
+    """ε from the definition: qhull on the primitive wrenches, built here (edges n + μ(cos t1 + sin t2),
+    t1 = the least-aligned axis projected, plus the two torsion wrenches [n; ±γ n/ρ])."""
+    from scipy.spatial import ConvexHull
+
+    rows = []
+    for pi, ni in zip(p, n, strict=True):
+        k = int(np.argmin(np.abs(ni) + np.arange(3) * 1e-12))
+        t1 = np.eye(3)[k] - ni[k] * ni
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(ni, t1)
+        for j in range(m):
+            th = 2 * np.pi * j / m
+            f = ni + mu * (np.cos(th) * t1 + np.sin(th) * t2)
+            rows.append(np.r_[f, np.cross(pi, f) / rho])
+        for sgn in (1, -1):
+            rows.append(np.r_[ni, (np.cross(pi, ni) + sgn * gamma * ni) / rho])
+    hull = ConvexHull(np.array(rows))
+    return float(-hull.equations[:, -1].max())
+
+
+def test_sphere_grasps_pass_the_rules_with_epsilon_in_the_analytic_bounds():
+    """Soft jaws on a 25 mm ball: every grasp found is a valid plan (tests/plan_rules.py) with
+    0 < ε ≤ min(μ r/ρ, γ/ρ): a pure moment ⊥ the contact line comes only from tangential forces
+    (|τ|/ρ ≤ μ r/ρ per unit normal force), one along it only from the pads' torsion (≤ γ/ρ)."""
+    hand = load_hand(PROFILES / "two_finger.yaml")
+    settings = PlanSettings(contact_model="soft")
+    r = 0.0125
+    sq = Superquadric(np.full(3, r), np.array([1.0, 1.0]), np.array([0.0, 0.0, 0.1]), np.eye(3), "ball")
+    spec = _Spec(sq, np.array([0, 0, -0.05 * G, 0, 0, 0]))
+    cols = _jaw_columns(hand)
+    s = SearchSettings(plan=settings, budget=600, top=5, pose_noise=(0.0, 0.0), perturbations=0, per_approach=12)
+    res, docs = _docs(hand, cols, spec, s, "profiles/two_finger.yaml")
+    assert len(docs) >= 2, res.summary
+    mu, gamma = hand.fingers[0].friction, hand.fingers[0].torsion_friction
+    for d in docs:
+        assert_valid(d)
+        eps, rho = d["force_closure"]["margin"], d["force_closure"]["characteristic_length"]
+        assert d["force_closure"]["holds"] and 0 < eps <= min(mu * r / rho, gamma / rho) + 1e-12
+        c = np.asarray(d["object"]["position"])
+        for ct in d["contacts"]:
+            assert np.linalg.norm(np.asarray(ct["point"]) - c) == pytest.approx(r, abs=3e-3)
+
+
+@dataclasses.dataclass
+class _Spec:
+    """A minimal object spec (as load_object returns) for shapes built in the test."""
+
+    superquadric: Superquadric
+    wrench: np.ndarray
+    mass: float | None = None
+    euler_deg: tuple = (0.0, 0.0, 0.0)
+    euler_convention: str = "ZYZ"
+    warnings: tuple = ()
+
+    @property
+    def name(self) -> str:
+        return self.superquadric.name
+
+    def external_wrench(self) -> np.ndarray:
+        return self.wrench
+
+
+def test_object03_force_closure_grasps_found(heri):
+    """The paper's object 03 has no grasp at its paper pose (planner.md); the search finds some."""
+    spec = load_object(OBJECTS / "object03.yaml")
+    s = SearchSettings(budget=1200, top=2, perturbations=2)
+    res, docs = _docs(heri, heri_columns(heri), spec, s)
+    assert res.summary["grasps_found"] >= 1 and docs
+    for d in docs:
+        assert_valid(d)
+        assert d["force_closure"]["holds"] and d["penetrating_links"] == []
+
+
+def test_documents_round_trip_through_send_and_simulate_readers(heri, tmp_path):
+    from eegrasp.driver.plan_input import validate_plan
+    from eegrasp.sim.plan_input import read_plan
+
+    spec = load_object(OBJECTS / "object01.yaml")
+    s = SearchSettings(budget=600, top=3, perturbations=2)
+    _, docs = _docs(heri, heri_columns(heri), spec, s)
+    assert docs
+    for line in jsonl(docs).splitlines():
+        doc = json.loads(line)
+        assert_valid(doc)
+        sim = read_plan(tmp_path / "p.json", line)
+        assert np.allclose(sim.position, doc["object"]["position"]) and sim.final.shape == (4,)
+        sent = validate_plan("p.json", line.encode(), max_vel=1.0)
+        assert sent is not None
+
+
+def test_same_bytes_whatever_the_workers(heri):
+    spec = load_object(OBJECTS / "object01.yaml")
+    base = SearchSettings(budget=480, top=3, perturbations=2)
+    one = jsonl(_docs(heri, heri_columns(heri), spec, base)[1])
+    two = jsonl(_docs(heri, heri_columns(heri), spec, dataclasses.replace(base, workers=2))[1])
+    again = jsonl(_docs(heri, heri_columns(heri), spec, base)[1])
+    assert one and one == two == again
+
+
+def test_best_robust_quality_at_least_the_paper_pose(heri):
+    """Objects 01, 02: the search's best robust figures ≥ the paper pose's under the same perturbations."""
+    cols = heri_columns(heri)
+    for name in ("object01", "object02"):
+        spec = load_object(OBJECTS / f"{name}.yaml")
+        s = SearchSettings(budget=200, top=2, perturbations=4, space=Space(near=(0.005, math.radians(10.0))))
+        res = search(heri, cols, spec.superquadric, spec.external_wrench(), s)
+        ctx = make_context(heri, cols, spec.superquadric, spec.external_wrench(), s)
+        sq = spec.superquadric
+        (_, paper), = robust_many(ctx, s.seed, s.perturbations, s.pose_noise, np.array([0]),
+                                  sq.rotation[None], sq.position[None])  # candidate 0 of --near: the file pose
+        best = res.grasps[0].robust if res.grasps else None
+        got = (best.fc_probability, best.epsilon_q25) if best else (0.0, 0.0)
+        assert got >= (paper.fc_probability, paper.epsilon_q25), (name, res.summary)
+        if name == "object01":  # its paper pose is a clean force-closure grasp: found, and matched or beaten
+            assert best is not None and best.fc_probability > 0
+
+
+# ----------------------------------------------------------------------------------- the command line
+def test_cli_prints_jsonl_and_summary(tmp_path):
+    out, summ = tmp_path / "g.jsonl", tmp_path / "s.json"
+    r = run_cli("search", "profiles/heri_ii.yaml", "objects/object01.yaml", "--budget", "60", "--near", "3,5",
+                "--top", "2", "--perturbations", "1", "--primitives", str(_prims(tmp_path)), "-o", str(out),
+                "--summary", str(summ))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ""
+    lines = out.read_text().splitlines()
+    s = json.loads(summ.read_text())
+    assert s["schema"] == "eegrasp/search-summary@1" and s["candidates"] == 60
+    assert len(lines) == s["returned"] >= 1
+    assert sum(s["rejected"].values()) + s["grasps_found"] == s["candidates"]
+    assert r.stderr.strip().splitlines()[-1].startswith("eegrasp: search: 60 candidates")
+    for line in lines:
+        assert_valid(json.loads(line))
+
+
+def _prims(tmp_path: Path) -> Path:
+    p = tmp_path / "prims.json"
+    if not p.exists():
+        r = run_cli("extract", "profiles/heri_ii.yaml", "-o", str(p))
+        assert r.returncode == 0, r.stderr
+    return p
+
+
+def test_cli_ungraspable_object_exit_0_empty_and_why(tmp_path):
+    obj = tmp_path / "wall.yaml"
+    obj.write_text("name: wall\nsuperquadric: {size: [1.0, 1.0, 1.0], exponents: [0.1, 0.1], unit: m}\n"
+                   "pose: {position: [0, 0, 1.2], unit: m}\nmass: 1.0\n")
+    summ = tmp_path / "s.json"
+    r = run_cli("search", "profiles/heri_ii.yaml", str(obj), "--budget", "120", "--primitives",
+                str(_prims(tmp_path)), "--summary", str(summ))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ""
+    s = json.loads(summ.read_text())
+    assert s["returned"] == 0 and "why_empty" in s and "no force-closure grasp" in s["why_empty"]
+    assert sum(s["rejected"].values()) == 120
+
+
+@pytest.mark.parametrize("args, field", [
+    (["--budget", "0"], "--budget"),
+    (["--pose-noise", "-1,2"], "--pose-noise"),
+    (["--pose-noise", "2"], "--pose-noise"),
+    (["--contact-model", "sticky"], "--contact-model"),
+    (["--near", "a,b"], "--near"),
+    (["--approach-cone", "0"], "--approach-cone"),
+    (["--workers", "0"], "--workers"),
+])
+def test_cli_bad_input_one_line_exit_2_no_output(tmp_path, args, field):
+    out = tmp_path / "g.jsonl"
+    r = run_cli("search", "profiles/heri_ii.yaml", "objects/object01.yaml", *args, "-o", str(out))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("eegrasp: error:") and field in lines[0]
+    assert not out.exists()
