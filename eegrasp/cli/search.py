@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.errors import InputError
 
 
@@ -100,6 +100,7 @@ def search(
     output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
+    trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Search where to put the hand: ranked force-closure grasps, one eegrasp/plan@1 document per line."""
     _check_counts(budget, time_s, top, workers, perturbations, approach_cone)
@@ -110,13 +111,14 @@ def search(
                plan_opts={"samples": samples, "gap": gap * 1e-3, "cone_edges": cone_edges, "seed": seed,
                           "contact_method": contact_method, "contact_model": contact_model,
                           "torsion_friction": torsion_friction, "require_force_closure": False},
-               primitives=primitives, output=output, srdf=srdf, packages=parse_packages(package))
+               primitives=primitives, output=output, srdf=srdf, packages=parse_packages(package),
+               trust_xacro=trust_xacro)
 
 
 def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | None, top: int, seed: int,
                space: Any, noise: tuple[float, float], perturbations: int, workers: int, validate: bool,
                summary: Path | None, plan_opts: dict[str, Any], primitives: Path | None, output: Path | None,
-               srdf: Path | None, packages: dict[str, Path]) -> None:
+               srdf: Path | None, packages: dict[str, Path], trust_xacro: bool = False) -> None:
     """Load, search, (validate), print: the wiring behind `eegrasp search`."""
     import hashlib
 
@@ -136,7 +138,7 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
             raise InputError.at(path, None, f"its folder does not exist ({what})", "create it or pick another path")
     if validate:
         _require_sim()
-    hand = load_hand(profile, srdf=srdf, packages=packages)
+    hand = load_hand(profile, srdf=srdf, packages=packages, trust_xacro=trust_xacro)
     check_hand(hand, plan_settings, profile)
     spec = load_object(obj)
     hand = with_object_friction(hand, spec.friction)
@@ -153,7 +155,7 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     if validate:
         from eegrasp.search.validate import validate_documents
 
-        validate_documents(docs, profile, srdf, packages, result.summary)
+        validate_documents(docs, profile, srdf, packages, result.summary, trust_xacro)
     text = jsonl(docs)
     if output is not None:
         write_atomic(output, text)

@@ -13,7 +13,7 @@ from typing import Any
 
 
 def validate_documents(docs: list[dict[str, Any]], profile: Path, srdf: Path | None, packages: dict[str, Path],
-                       summary: dict[str, Any]) -> None:
+                       summary: dict[str, Any], trust_xacro: bool = False) -> None:
     """Simulate every document (in place: adds `simulation`); record the held fraction in `summary`."""
     import time
 
@@ -22,7 +22,7 @@ def validate_documents(docs: list[dict[str, Any]], profile: Path, srdf: Path | N
     from eegrasp.sim.simulate import SimulateOptions, simulate_plan
 
     t = time.perf_counter()
-    hand = load_hand(profile, srdf=srdf, packages=packages, collision=True)
+    hand = load_hand(profile, srdf=srdf, packages=packages, collision=True, trust_xacro=trust_xacro)
     held = 0
     for doc in docs:
         plan = read_plan(Path(f"<search rank {doc['search']['rank']}>"), json.dumps(doc))
