@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, NoReturn
+from typing import Annotated, Any, NoReturn
 
 import typer
 
@@ -41,3 +41,16 @@ TrustXacroOpt = Annotated[
     typer.Option("--trust-xacro", help="Run xacro unchanged, INCLUDING ANY PYTHON CODE in the file's expressions "
                  "(default: a safe evaluator; see docs/security.md). Only for files you trust."),
 ]
+
+
+def hand_columns(hand: Any, primitives: Path | None) -> Any:
+    """The primitive columns of `plan` and `search`: read from --primitives, else extracted from the hand."""
+    from eegrasp.planner.pipeline import primitive_columns
+
+    if primitives is not None:
+        from eegrasp.primitives import load_primitives
+
+        return primitive_columns(load_primitives(primitives, hand).available, hand.n_actuators, primitives)
+    from eegrasp.primitives import extract_primitives
+
+    return primitive_columns(extract_primitives(hand).available, hand.n_actuators, "extracted primitives")

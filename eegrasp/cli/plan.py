@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, cast
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
 from eegrasp.errors import InputError
 
 if TYPE_CHECKING:
@@ -75,7 +75,8 @@ def plan(
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object, parse_pose
     from eegrasp.plan import dumps_plan, plan_document
-    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand, primitive_columns
+    from eegrasp.planner.friction import with_object_friction
+    from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand
 
     settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed,
                             contact_method=cast("ContactMethod", contact_method),
@@ -89,21 +90,9 @@ def plan(
     hand = load_hand(profile, srdf=srdf, packages=packages, trust_xacro=trust_xacro)
     check_hand(hand, settings, profile)
     spec = load_object(obj, new_pose)
-    from eegrasp.planner.friction import with_object_friction
-
     hand = with_object_friction(hand, spec.friction)
     load = explicit if explicit is not None else spec.external_wrench()
-    if primitives is not None:
-        from eegrasp.primitives import load_primitives
-
-        pset = load_primitives(primitives, hand)
-        source: object = primitives
-    else:
-        from eegrasp.primitives import extract_primitives
-
-        pset = extract_primitives(hand)
-        source = "extracted primitives"
-    cols = primitive_columns(pset.available, hand.n_actuators, source)
+    cols = hand_columns(hand, primitives)
     for w in (*hand.warnings, *spec.warnings):
         sys.stderr.write(f"eegrasp: warning: {w}\n")
     result = Planner(settings).plan(hand, spec.superquadric, load, cols)

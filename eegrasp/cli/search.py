@@ -10,7 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from eegrasp.cli.app import app
-from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
+from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
 from eegrasp.errors import InputError
 
 
@@ -126,7 +126,7 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object
     from eegrasp.planner.friction import with_object_friction
-    from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings, primitive_columns
+    from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings
     from eegrasp.search import SearchSettings
     from eegrasp.search import search as run
     from eegrasp.search.output import grasp_document, jsonl, summary_document
@@ -142,7 +142,7 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     check_hand(hand, plan_settings, profile)
     spec = load_object(obj)
     hand = with_object_friction(hand, spec.friction)
-    cols = _columns(hand, primitives, primitive_columns)
+    cols = hand_columns(hand, primitives)
     for w in (*hand.warnings, *spec.warnings):
         sys.stderr.write(f"eegrasp: warning: {w}\n")
     settings = SearchSettings(plan=plan_settings, budget=budget if budget is not None or time_s is not None else 2000,
@@ -164,17 +164,6 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     if summary is not None:
         write_atomic(summary, summary_document(result.summary, hand, spec, settings, workers))
     sys.stderr.write(_closing_line(result.summary) + "\n")
-
-
-def _columns(hand: Any, primitives: Path | None, primitive_columns: Any) -> Any:
-    """The primitive columns: given (--primitives) or extracted (cached by the profile's content)."""
-    if primitives is not None:
-        from eegrasp.primitives import load_primitives
-
-        return primitive_columns(load_primitives(primitives, hand).available, hand.n_actuators, primitives)
-    from eegrasp.primitives import extract_primitives
-
-    return primitive_columns(extract_primitives(hand).available, hand.n_actuators, "extracted primitives")
 
 
 def _with_progress(call: Any) -> Any:
