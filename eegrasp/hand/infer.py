@@ -21,7 +21,7 @@ import numpy as np
 
 from eegrasp.errors import InputError
 from eegrasp.hand.build import FingerSpec, RawJoint, RawModel, validate_tree
-from eegrasp.hand.model import Hand
+from eegrasp.hand.model import Hand, Shape
 
 FIX = "declare the fingers (and opposing_finger) in a profile: `eegrasp init HAND -o profile.yaml`, then edit it"
 
@@ -191,3 +191,41 @@ def opposing_finger(hand: Hand, samples: int = 64, seed: int = 0) -> tuple[str, 
     why = (f"opposing finger {hand.fingers[best].name!r}: its closing motion opposes the others' "
            f"(mean cosine with the other fingers' {score[best]:+.2f}; {others})")
     return hand.fingers[best].name, why
+
+
+def _shape_points(shape: Shape) -> np.ndarray:
+    """Points spanning a collision shape, in its link's frame (box corners, cap rims, mesh vertices)."""
+    if shape.kind == "mesh" and shape.vertices is not None:
+        local = np.asarray(shape.vertices, float)
+    elif shape.kind == "box":
+        local = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * 0.5 * np.asarray(shape.size)
+    elif shape.kind == "cylinder":
+        r, h = shape.size
+        a = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+        rim = np.stack([r * np.cos(a), r * np.sin(a), np.zeros(8)], axis=1)
+        half = np.array([0.0, 0.0, h / 2])
+        local = np.concatenate([rim + half, rim - half])
+    elif shape.kind == "sphere":
+        local = np.concatenate([np.eye(3), -np.eye(3)]) * shape.size[0]
+    else:
+        return np.zeros((0, 3))
+    return local @ shape.origin[:3, :3].T + shape.origin[:3, 3]
+
+
+def tip_offset(hand: Hand, tip: str, min_reach: float = 0.01) -> np.ndarray:
+    """The planning point of an inferred finger whose tip link frame sits at its joint, not at the end.
+
+    When the centroid of the tip's collision geometry lies more than `min_reach` from the link
+    origin, the point is the far end of that geometry along the origin→centroid direction (the
+    fingertip's end, on its axis); otherwise the link origin (a `*_tip` frame already at the end).
+    """
+    pts = [_shape_points(s) for s in hand.collision.get(tip, ())]
+    allp = np.concatenate(pts) if pts else np.zeros((0, 3))
+    if len(allp) == 0:
+        return np.zeros(3)
+    c = allp.mean(axis=0)
+    n = float(np.linalg.norm(c))
+    if n <= min_reach:
+        return np.zeros(3)
+    d = c / n
+    return d * float(np.max(allp @ d))

@@ -36,7 +36,8 @@ def load_yaml_document(path: Path, what: str = "profile") -> Any:
     return load_yaml(path, what)
 
 
-def _kind(path: Path) -> str:
+def file_kind(path: Path) -> str:
+    """yaml | xacro | urdf | mjcf, from the suffix (else the first bytes)."""
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
         return "yaml"
@@ -118,7 +119,7 @@ def load_hand_detail(
     """`load_hand`, also returning what was inferred from the tree and estimated from the file."""
     path = Path(path)
     packages = {k: Path(v) for k, v in (packages or {}).items()}
-    kind = _kind(path)
+    kind = file_kind(path)
     srdf_path = Path(srdf) if srdf is not None else None
     if srdf_path is not None and not srdf_path.is_file():
         raise InputError.at(srdf_path, None, "SRDF file not found", "check the --srdf path")
@@ -157,9 +158,19 @@ def _finish_inferred(hand: Hand, inferred: InferredFingers, estimate_data: bool,
                      sources: dict[str, ActuatorSource] | None = None,
                      friction: dict[str, float] | None = None) -> Loaded:
     """Choose the opposing finger (unless declared), warn that fingers were inferred, estimate data."""
-    from eegrasp.hand.infer import opposing_finger
+    import numpy as np
+
+    from eegrasp.hand.infer import opposing_finger, tip_offset
 
     notes = [f"palm {inferred.palm!r}: the lowest common ancestor of the fingertips", *inferred.notes]
+    fingers = []
+    for f in hand.fingers:
+        off = tip_offset(hand, f.tip) if f.contact_link == f.tip else f.contact_offset
+        if np.any(off != f.contact_offset):
+            notes.append(f"finger {f.name!r}: planning point {np.round(off, 4).tolist()} in {f.tip!r}, the end of "
+                         "its collision geometry (the link frame sits at its joint)")
+        fingers.append(replace(f, contact_offset=off))
+    hand = replace(hand, fingers=tuple(fingers))
     opp = hand.opposing_finger
     if opp is None:
         opp, why = opposing_finger(hand)
@@ -216,6 +227,7 @@ def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path],
             for j in raw.joints:
                 if j.name == pj:
                     j.passive = True
+        _apply_couplings(raw, kin.couplings, path)
         srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else _find_srdf(ref))
         if srdf_file is not None and not Path(srdf_file).is_file():
             raise InputError.at(path, "kinematics.srdf", f"SRDF {srdf_file} not found", "fix the path")
@@ -227,6 +239,20 @@ def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path],
     if inferred is None:
         return Loaded(hand)
     return _finish_inferred(hand, inferred, False)
+
+
+def _apply_couplings(raw: RawModel, couplings: dict[str, Any], profile: Path) -> None:
+    """Set the profile's `kinematics.couplings` (joint → mimic) on the referenced URDF's joints."""
+    by_name = {j.name: j for j in raw.joints}
+    for name, m in couplings.items():
+        if name not in by_name:
+            from eegrasp.hand.build import nearest
+
+            raise InputError.at(profile, f"kinematics.couplings.{name}", "names an unknown joint",
+                                nearest(name, sorted(by_name)))
+        j = by_name[name]
+        j.mimic_joint, j.multiplier, j.offset, j.expression = m.joint, m.multiplier, m.offset, m.expression
+        j.place = f"{j.place} (coupling from {profile.name})"
 
 
 def _apply_finger_defaults(spec: HandSpec, friction: float | None, torsion: float | None,

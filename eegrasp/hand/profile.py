@@ -135,6 +135,7 @@ class KinematicsM(_Strict):
     packages: dict[str, str] = {}
     xacro_args: dict[str, str] = {}
     passive_joints: list[str] = []
+    couplings: dict[str, MimicM] = {}  # joint → mimic, for a referenced URDF that lacks them
 
     @model_validator(mode="after")
     def _one_source(self) -> KinematicsM:
@@ -148,6 +149,8 @@ class KinematicsM(_Strict):
             raise ValueError("give links and joints, or urdf: / xacro: with a path")
         if inline and (self.links is None or self.joints is None):
             raise ValueError("a self-contained profile needs both links and joints")
+        if inline and self.couplings:
+            raise ValueError("couplings: is for a referenced urdf/xacro; inline joints take mimic:")
         return self
 
 

@@ -1,0 +1,104 @@
+"""Allegro and Barrett as their makers ship them: extract, plan, simulate, and `eegrasp init`.
+
+The plain URDFs (no SRDF, no profile) come from ../shared/reference/dex; the tests skip without them.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import OBJECTS, REPO, run_cli
+from tests.test_hand_infer import ALLEGRO, BARRETT, dex_or_skip
+
+BH8_COUPLINGS = """  couplings:   # the BH8's real transmission: one spread motor, one flexion motor per finger
+    finger_2_prox_joint: {joint: finger_1_prox_joint, multiplier: -1.0}
+    finger_1_dist_joint: {joint: finger_1_med_joint, multiplier: 0.3217}
+    finger_2_dist_joint: {joint: finger_2_med_joint, multiplier: 0.3217}
+    finger_3_dist_joint: {joint: finger_3_med_joint, multiplier: 0.3217}
+"""
+
+
+def _extract(hand: Path | str, tmp_path: Path) -> list[tuple[str, list[str]]]:
+    out = tmp_path / "prims.json"
+    r = run_cli("extract", str(hand), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    return [(p["type"], p["fingers"]) for p in json.loads(out.read_text())["primitives"]]
+
+
+def test_allegro_extract(tmp_path: Path) -> None:
+    """Trig, TipFlex, FingFlex per finger; PinchTight between the thumb and each other finger."""
+    dex_or_skip()
+    prims = _extract(ALLEGRO, tmp_path)
+    fingers = [f"link_{k}.0_tip" for k in (3, 7, 11, 15)]
+    for kind in ("trig", "tipFlex", "fingFlex"):
+        assert sorted(f[0] for t, f in prims if t == kind) == sorted(fingers), kind
+    pinches = {tuple(sorted(f)) for t, f in prims if t == "pinchTight"}
+    for other in fingers[:3]:
+        assert tuple(sorted(("link_15.0_tip", other))) in pinches
+
+
+def test_barrett_extract_and_the_spread_coupling(tmp_path: Path) -> None:
+    """As shipped (no couplings in the URDF) every joint is its own motor: no primitive moves two tips.
+    With the BH8's couplings declared in the `eegrasp init` profile, the spread moves fingers 1 and 2."""
+    dex_or_skip()
+    plain = _extract(BARRETT, tmp_path)
+    assert {t for t, _ in plain} >= {"trig", "pinchTight"}
+    assert not any(t.startswith("singleJointMultipleTips") for t, _ in plain)
+    prof = tmp_path / "bh8.yaml"
+    r = run_cli("init", str(BARRETT), "-o", str(prof))
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in prof.read_text().splitlines()
+             if not any(f'name: "{j}"' in ln for j in ("finger_2_prox_joint", "finger_1_dist_joint",
+                                                        "finger_2_dist_joint", "finger_3_dist_joint"))]
+    text = "\n".join(lines).replace("  # couplings: {JOINT", BH8_COUPLINGS + "  # couplings: {JOINT") + "\n"
+    prof.write_text(text)
+    coupled = _extract(prof, tmp_path)
+    assert ("singleJointMultipleTips_2", ["finger_1", "finger_2"]) in coupled
+
+
+@pytest.mark.parametrize(("hand", "obj"), [(ALLEGRO, "sphere_allegro"), (BARRETT, "sphere_barrett")],
+                         ids=["allegro", "barrett"])
+def test_plain_urdf_plan_holds_in_simulation(tmp_path: Path, hand: Path, obj: str) -> None:
+    """plan on the plain URDF (estimates, one warning) finds a force-closure grasp that MuJoCo holds."""
+    dex_or_skip()
+    plan = tmp_path / "plan.json"
+    r = run_cli("plan", str(hand), str(OBJECTS / f"{obj}.yaml"), "-o", str(plan), cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("hand data estimated") == 1
+    doc = json.loads(plan.read_text())
+    assert doc["status"] == "ok" and doc["force_closure"]["holds"]
+    assert len(doc["contacts"]) >= 3
+    r = run_cli("simulate", str(plan), "--json-only", cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["held_under_gravity"] and rep["held"]
+
+
+def test_init_profile_round_trip(tmp_path: Path) -> None:
+    """The written profile loads with `check`, declares what was inferred and estimated, and plans alike."""
+    dex_or_skip()
+    prof = tmp_path / "allegro.yaml"
+    r = run_cli("init", str(ALLEGRO), "-o", str(prof))
+    assert r.returncode == 0, r.stderr
+    text = prof.read_text()
+    assert "# stiffness estimate: the torque limit reached at half the joint range" in text
+    assert "torque_limit: 10" in text and "friction: 0.5   # estimate" in text
+    assert 'opposing_finger: "link_15.0_tip"   # inferred: its closing motion opposes' in text
+    r = run_cli("check", str(prof), "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["opposing_finger"] == "link_15.0_tip" and s["inferred"] == [] and s["warnings"] == []
+    assert s["hand_data"]["stiffness"] and s["hand_data"]["friction"]
+    r2 = run_cli("check", str(ALLEGRO), "--json")
+    plain = json.loads(r2.stdout)
+    assert [a["stiffness"] for a in s["actuators"]] == pytest.approx([a["stiffness"] for a in plain["actuators"]],
+                                                                      rel=1e-5)
+    # the output is checked first: an existing file is kept unless --force
+    before = prof.read_text()
+    r = run_cli("init", str(ALLEGRO), "-o", str(prof))
+    assert r.returncode == 2 and "already exists" in r.stderr and prof.read_text() == before
+    r = run_cli("init", str(prof))
+    assert r.returncode == 2 and "already a profile" in r.stderr
