@@ -39,8 +39,6 @@ LONG_FUNCTION_ALLOWED: dict[str, str] = {
     "eegrasp/sim/plan_input.py:read_plan": "core (#9 point 1: one typed Plan) replaces it",
     "eegrasp/driver/session.py:Session._stream": "core (#9 point 7: session.py split) splits it",
     # quality (#9 point 4): being split, one module at a time
-    "eegrasp/driver/emulator.py:EmulatorConfig.from_cli": "quality splits it",
-    "eegrasp/driver/device.py:Device.tick": "quality splits it",
 }
 
 

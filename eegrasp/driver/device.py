@@ -367,58 +367,15 @@ class Device:
         if self.mode == Mode.BOOT:
             self._set_mode(Mode.IDLE)
             self._event(Event.BOOT, 0)
+        self._tick_faults()
         m = self.mode
-        # watchdog
-        if m == Mode.STREAMING and self.tick_ms - self.last_host_ms >= self.watchdog_ms:
-            self._link_fault(Fault.WATCHDOG, self.tick_ms - self.last_host_ms)
-            m = self.mode
-        # injected fault
-        fa = self.cfg.fault_at
-        if (
-            fa is not None
-            and not self.fault_injected
-            and self.first_setpoint_ms is not None
-            and self.tick_ms - self.first_setpoint_ms >= fa[0] * 1000
-        ):
-            self.fault_injected = True
-            self.raise_hardware(int(Fault[fa[1]]), cause=self.cfg.fault_persist)
-            m = self.mode
         on = self.motors_on()
         releasing_done = True
         for i in range(4):
-            if m in (Mode.ENABLED, Mode.STREAMING):
-                step = self.cmd_ref[i] - self.ref[i]  # cmd_ref is already clamped to [min, max]
-                lim = self.max_vel[i] * dt
-                if abs(step) > lim:
-                    step = math.copysign(lim, step)
-                self.ref[i] += step
-            elif m == Mode.RELEASING:
-                v = self.release_vel or self.max_vel[i]
-                lo = self.lim_min[i]
-                self.ref[i] = max(lo, self.ref[i] - v * dt) if self.ref[i] > lo else lo
-                if self.ref[i] > lo + 1e-9 or abs(self.pos[i] - lo) > 0.01:
-                    releasing_done = False
-            elif not on:
-                self.ref[i] = self.pos[i]
-            # motor: first order towards ref, speed capped, stopped at the contact angle
+            if not self._advance_ref(i, m, on, dt):
+                releasing_done = False
             if on:
-                err = self.ref[i] - self.pos[i]
-                v = err / TAU_S
-                vmax = self.cfg.hard_max_vel_mrad / 1000.0
-                v = max(-vmax, min(vmax, v))
-                p = self.pos[i] + v * dt
-                c = self.cfg.contact.get(i)
-                if c is not None and p > c >= self.pos[i] - 1e-12:
-                    p = c  # the object stops the finger
-                self.vel[i] = (p - self.pos[i]) / dt
-                self.pos[i] = p
-                demand = MA_PER_RAD * (self.ref[i] - self.pos[i])
-                cap = self.max_current[i]
-                if self.cap[i]:
-                    cap = min(cap, float(self.cap[i]))
-                self.cur[i] = max(-cap, min(cap, demand))
-                self.over_ms[i] = self.over_ms[i] + 1 if abs(demand) > self.max_current[i] else 0
-                self.track_ms[i] = self.track_ms[i] + 1 if abs(self.ref[i] - self.pos[i]) > 1.8 else 0
+                self._motor_step(i, dt)
             else:
                 self.vel[i] = 0.0
                 self.cur[i] = 0.0
@@ -429,19 +386,75 @@ class Device:
             elif max(self.track_ms) > 1000:
                 self.raise_hardware(int(Fault.TRACKING))
         if self.mode == Mode.RELEASING:
-            if releasing_done:
-                if self.release_done_ms is None:
-                    self.release_done_ms = self.tick_ms
-                elif self.tick_ms - self.release_done_ms >= 500:
-                    self._event(Event.RELEASE_DONE, 0)
-                    self._set_mode(Mode.IDLE)
-            else:
-                self.release_done_ms = None
+            self._release_progress(releasing_done)
         if self.state_rate and self.tick_ms >= self.next_state_ms:
             self._send(Msg.STATE, self._state_payload())
             self.next_state_ms += 1000.0 / self.state_rate
             if self.next_state_ms < self.tick_ms:
                 self.next_state_ms = self.tick_ms + 1000.0 / self.state_rate
+
+    def _tick_faults(self) -> None:
+        """The watchdog while streaming, then the injected fault once its time has come."""
+        if self.mode == Mode.STREAMING and self.tick_ms - self.last_host_ms >= self.watchdog_ms:
+            self._link_fault(Fault.WATCHDOG, self.tick_ms - self.last_host_ms)
+        fa = self.cfg.fault_at
+        if (
+            fa is not None
+            and not self.fault_injected
+            and self.first_setpoint_ms is not None
+            and self.tick_ms - self.first_setpoint_ms >= fa[0] * 1000
+        ):
+            self.fault_injected = True
+            self.raise_hardware(int(Fault[fa[1]]), cause=self.cfg.fault_persist)
+
+    def _advance_ref(self, i: int, m: Mode, on: bool, dt: float) -> bool:
+        """Move motor i's reference for mode m (velocity-limited); False while it is still releasing."""
+        if m in (Mode.ENABLED, Mode.STREAMING):
+            step = self.cmd_ref[i] - self.ref[i]  # cmd_ref is already clamped to [min, max]
+            lim = self.max_vel[i] * dt
+            if abs(step) > lim:
+                step = math.copysign(lim, step)
+            self.ref[i] += step
+        elif m == Mode.RELEASING:
+            v = self.release_vel or self.max_vel[i]
+            lo = self.lim_min[i]
+            self.ref[i] = max(lo, self.ref[i] - v * dt) if self.ref[i] > lo else lo
+            if self.ref[i] > lo + 1e-9 or abs(self.pos[i] - lo) > 0.01:
+                return False
+        elif not on:
+            self.ref[i] = self.pos[i]
+        return True
+
+    def _motor_step(self, i: int, dt: float) -> None:
+        """Motor i: first order towards its reference, speed capped, stopped at the contact angle."""
+        err = self.ref[i] - self.pos[i]
+        v = err / TAU_S
+        vmax = self.cfg.hard_max_vel_mrad / 1000.0
+        v = max(-vmax, min(vmax, v))
+        p = self.pos[i] + v * dt
+        c = self.cfg.contact.get(i)
+        if c is not None and p > c >= self.pos[i] - 1e-12:
+            p = c  # the object stops the finger
+        self.vel[i] = (p - self.pos[i]) / dt
+        self.pos[i] = p
+        demand = MA_PER_RAD * (self.ref[i] - self.pos[i])
+        cap = self.max_current[i]
+        if self.cap[i]:
+            cap = min(cap, float(self.cap[i]))
+        self.cur[i] = max(-cap, min(cap, demand))
+        self.over_ms[i] = self.over_ms[i] + 1 if abs(demand) > self.max_current[i] else 0
+        self.track_ms[i] = self.track_ms[i] + 1 if abs(self.ref[i] - self.pos[i]) > 1.8 else 0
+
+    def _release_progress(self, releasing_done: bool) -> None:
+        """RELEASING ends (RELEASE_DONE, IDLE) once every motor has been open for 500 ms."""
+        if releasing_done:
+            if self.release_done_ms is None:
+                self.release_done_ms = self.tick_ms
+            elif self.tick_ms - self.release_done_ms >= 500:
+                self._event(Event.RELEASE_DONE, 0)
+                self._set_mode(Mode.IDLE)
+        else:
+            self.release_done_ms = None
 
     def _warn(self, flag: Fault) -> None:
         """Latch a warning flag (no mode change)."""

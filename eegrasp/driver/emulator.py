@@ -51,56 +51,42 @@ class EmulatorConfig:
     def from_cli(
         cls,
         *,
-        link,
-        log,
-        seed,
-        contact,
-        contact_plan,
-        initial,
-        sensors,
-        watchdog_ms,
-        drop_rx,
-        drop_tx,
-        corrupt_rx,
-        corrupt_tx,
-        delay_ms,
-        throughput,
-        stall_after,
-        reset_after,
-        vanish_after,
-        fault_at,
-        fault_persist,
-        proto,
-        motors,
-        model,
-        silent,
-        quiet,
+        link: Path | None,
+        log: Path | None,
+        seed: int,
+        contact: list[str],
+        contact_plan: Path | None,
+        initial: list[str],
+        sensors: int,
+        watchdog_ms: int,
+        drop_rx: float,
+        drop_tx: float,
+        corrupt_rx: float,
+        corrupt_tx: float,
+        delay_ms: float,
+        throughput: int | None,
+        stall_after: float | None,
+        reset_after: int | None,
+        vanish_after: float | None,
+        fault_at: tuple[float | None, str] | None,
+        fault_persist: bool,
+        proto: int,
+        motors: int,
+        model: str,
+        silent: bool,
+        quiet: bool,
     ) -> EmulatorConfig:
         """Build and check the configuration from `eegrasp emulate` options (InputError, exit 2)."""
         from eegrasp.driver.plan_input import contact_angles_from_file
 
         angles = contact_angles_from_file(str(contact_plan)) if contact_plan is not None else {}
         angles.update(_motor_angles(contact, "--contact"))
-        for name, p in (
-            ("--drop-rx", drop_rx),
-            ("--drop-tx", drop_tx),
-            ("--corrupt-rx", corrupt_rx),
-            ("--corrupt-tx", corrupt_tx),
-        ):
-            if not 0.0 <= p <= 1.0:
-                raise InputError.at(name, str(p), "not a probability", "give a value in [0, 1]")
+        _check_link_faults(drop_rx=drop_rx, drop_tx=drop_tx, corrupt_rx=corrupt_rx, corrupt_tx=corrupt_tx)
         if not 0 <= sensors <= 11:
             raise InputError.at("--sensors", str(sensors), "the HERI II has at most 11 sensors", "use 0-11")
         if not 50 <= watchdog_ms <= 2000:
             raise InputError.at("--watchdog-ms", str(watchdog_ms), "outside 50-2000 ms", "use e.g. 250")
-        fault = None
-        if fault_at is not None and fault_at[0] is not None:
-            code = str(fault_at[1]).upper()
-            if code not in FAULT_CODES:
-                raise InputError.at(
-                    "--fault-at", code, "unknown fault", "use one of " + ", ".join(FAULT_CODES)
-                )
-            fault = (float(fault_at[0]), code)
+        fault = _fault(fault_at)
         dev = DeviceConfig(
             seed=seed,
             proto=proto,
@@ -129,6 +115,28 @@ class EmulatorConfig:
             link=link,
             quiet=quiet,
         )
+
+
+def _check_link_faults(*, drop_rx: float, drop_tx: float, corrupt_rx: float, corrupt_tx: float) -> None:
+    """The byte drop and corruption rates are probabilities."""
+    for name, p in (
+        ("--drop-rx", drop_rx),
+        ("--drop-tx", drop_tx),
+        ("--corrupt-rx", corrupt_rx),
+        ("--corrupt-tx", corrupt_tx),
+    ):
+        if not 0.0 <= p <= 1.0:
+            raise InputError.at(name, str(p), "not a probability", "give a value in [0, 1]")
+
+
+def _fault(fault_at: tuple[float | None, str] | None) -> tuple[float, str] | None:
+    """`--fault-at S CODE` as (seconds, known fault code), or None when not given."""
+    if fault_at is None or fault_at[0] is None:
+        return None
+    code = str(fault_at[1]).upper()
+    if code not in FAULT_CODES:
+        raise InputError.at("--fault-at", code, "unknown fault", "use one of " + ", ".join(FAULT_CODES))
+    return (float(fault_at[0]), code)
 
 
 def _describe(rec: dict) -> str:
