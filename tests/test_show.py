@@ -199,3 +199,27 @@ def test_search_result_is_a_gallery(plans: dict[str, Path], tmp_path: Path) -> N
     bad.write_text(lines[0] + "\n{oops\n")
     r = show(str(bad), "-o", str(tmp_path / "g.html"))
     assert r.returncode == 2 and "line 2" in r.stderr and not (tmp_path / "g.html").exists()
+
+
+def test_plan_show_option_writes_the_plan_and_its_picture(tmp_path: Path) -> None:
+    plan, pic = tmp_path / "p.json", tmp_path / "p.png"
+    r = run_cli("plan", "profiles/heri_ii.yaml", "objects/object02.yaml", "-o", str(plan), "--show", str(pic), cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(plan.read_text())["status"] == "ok" and load_rgb(pic).shape == (800, 1200, 3)
+    r = run_cli("plan", "profiles/heri_ii.yaml", "objects/object02.yaml", "-o", str(tmp_path / "q.json"),
+                "--show", str(tmp_path / "q.svg"), cwd=REPO)
+    assert r.returncode == 2 and ".svg" in r.stderr and not (tmp_path / "q.json").exists()
+
+
+def test_simulation_report_shows_the_verdict_and_the_object_path(plans: dict[str, Path], tmp_path: Path) -> None:
+    report = tmp_path / "sim.json"
+    r = run_cli("simulate", str(plans["ok"]), "--json-only", "-o", str(report), cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(report.read_text())
+    path = np.asarray(doc["object_path"]["position"])
+    assert path.shape == (201, 3) and np.allclose(path[0], json.loads(plans["ok"].read_text())["object"]["position"])
+    out = tmp_path / "sim.html"
+    r = show(str(report), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    page = out.read_text()
+    assert "simulation: HELD" in page and '"name":"path"' in page and '"released"' in page

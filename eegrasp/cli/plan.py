@@ -10,6 +10,7 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
+from eegrasp.cli.show import check_output, draw_plan
 from eegrasp.errors import InputError
 
 if TYPE_CHECKING:
@@ -62,6 +63,8 @@ def plan(
     ] = False,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
     output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
+    show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
+                    ] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
     trust_xacro: TrustXacroOpt = False,
@@ -84,6 +87,8 @@ def plan(
                             torsion_friction=torsion_friction, require_force_closure=require_force_closure)
     if output is not None and not output.parent.is_dir():
         raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
+    if show is not None:
+        check_output(show)
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
     new_pose = parse_pose(pose) if pose is not None else None
     packages = parse_packages(package)
@@ -102,5 +107,7 @@ def plan(
         write_atomic(output, text)
     else:
         sys.stdout.write(text)
+    if show is not None:
+        draw_plan(text, hand, profile, show)
     if result.status != "ok":
         sys.stderr.write(f"eegrasp: no_grasp: {result.reason}\n")

@@ -46,6 +46,14 @@ def write_show(input_path: Path, output: Path, view: str, size: str, posture: st
     write_atomic(output, show(input_path, output, opts))
 
 
+def draw_plan(text: str, hand: object, profile: Path, output: Path) -> None:
+    """`plan --show OUT`: draw the plan just made, on the hand already loaded (default view and size)."""
+    from eegrasp.jsonio import write_atomic
+    from eegrasp.show.run import ShowOptions, draw_plan_text
+
+    write_atomic(output, draw_plan_text(text, hand, profile, output, ShowOptions()))
+
+
 @app.command()
 def show(
     input_path: Annotated[Path, typer.Argument(metavar="INPUT", help="A hand (profile, URDF, xacro, MJCF), a plan, "

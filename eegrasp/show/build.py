@@ -189,9 +189,9 @@ def sim_scene(sim: ShowSim, hand: Any | None, notes: tuple[str, ...] = ()) -> Sc
     verdict = "HELD" if sim.held else "DROPPED"
     text = (f"simulation: {verdict} (under gravity: {'held' if sim.held_under_gravity else 'not held'})",
             *_sim_lines(sim), *notes, *plan_text(sim.plan))
-    centre, radius = bounds([base.centre[None, :] + base.scale, base.centre[None, :] - base.scale,
-                             *(geometry.vertices.values() if geometry else [])])
     first = "released" if "released" in postures else ("pregrasp" if "pregrasp" in postures else "open")
+    surface = next(it for it in items if isinstance(it, Mesh) and it.layer == "object")
+    centre, radius = focus(surface.vertices, sim.plan, geometry.vertices[first] if geometry else None)
     return Scene(title=f"{sim.plan.hand_name} · {sim.plan.object_name} · simulation: {verdict.lower()}",
                  items=tuple(items), hand=geometry, postures=postures, posture=first, text=text,
                  legend=base.legend, scale=radius, centre=centre)

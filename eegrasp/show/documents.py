@@ -163,7 +163,7 @@ def plan_view(src: object, doc: dict[str, Any]) -> ShowPlan:
         raise InputError.at(src, "object.rotation", "not a rotation matrix", FIX)
     mot = sub(doc, "motors")
     postures = {k: numbers(src, f"motors.{k}", mot[k], (len(motors),)) for k in ("pregrasp", "final")
-                if mot.get(k) is not None}
+                if mot.get(k) is not None and status == "ok"}  # a no_grasp plan's motor vectors are zeros
     settings = sub(doc, "settings")
     sha = hand.get("sha256")
     return ShowPlan(

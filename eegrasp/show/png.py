@@ -24,7 +24,7 @@ MAX_SEGMENTS = 4000
 
 
 def _f(v: Any) -> str:
-    return " ".join(f"{float(x):.7g}" for x in np.ravel(v))
+    return " ".join(f"{float(x):.9g}" for x in np.ravel(v))
 
 
 def _rgba(c: RGBA) -> str:
@@ -50,7 +50,7 @@ class _Builder:
         self.geoms.append(f'<geom type="sphere" size="{r:.6g}" pos="{_f(p)}" rgba="{_rgba(rgba)}"/>')
 
     def segment(self, a: np.ndarray, b: np.ndarray, r: float, rgba: RGBA, kind: str = "capsule") -> None:
-        if float(np.linalg.norm(b - a)) < 1e-9:
+        if float(np.linalg.norm(b - a)) < 1e-5:  # MuJoCo refuses fromto points closer than its rounding
             return
         self.geoms.append(f'<geom type="{kind}" size="{r:.6g}" fromto="{_f(a)} {_f(b)}" rgba="{_rgba(rgba)}"/>')
 

@@ -153,6 +153,13 @@ def render(scenes: list[Scene], fmt: Format, opts: ShowOptions) -> bytes:
     return render_png(scenes[0], opts.view, opts.width, opts.height, hidden=opts.hidden, text=opts.text)
 
 
+def draw_plan_text(text: str, hand: Any, profile: Path, output: Path, opts: ShowOptions) -> bytes:
+    """A plan's drawing from its JSON text and the hand it was made with (`eegrasp plan --show`)."""
+    from eegrasp.show.build import plan_scene
+
+    return render([plan_scene(parse_plan(profile, text), hand)], output_format(output), opts)
+
+
 def show(path: Path, output: Path, opts: ShowOptions) -> bytes:
     """Read, build, draw: the bytes to write at `output` (checked by the caller before the work)."""
     fmt = output_format(output)

@@ -72,6 +72,9 @@ def build_report(
         "plan_vs_simulation": _comparison(plan, model, result, finger_actuators or {}, pregrasp_distances),
         "couplings": _couplings(model),
         "simulation": _simulation(result, settings),
+        "object_path": {"t_s": [round(float(t), 6) for t in result.object_path[:, 0]],
+                        "position": [[round(float(v), 9) for v in p] for p in result.object_path[:, 1:]],
+                        "frame": "palm (the simulation's world frame); the object's centre"},
         "warnings": warnings,
     }
 

@@ -95,7 +95,11 @@ class ScenarioResult:
     compile_time: float
     gravity_force: np.ndarray
     qpos_at_release: np.ndarray = field(default_factory=lambda: np.zeros(0))  # full state, for a keyframe
+    object_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (T, 4): t, centre x, y, z
     ctrl_final: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+PATH_EVERY = 0.01  # s between recorded object positions (the report's object_path)
 
 
 def _smooth(u: float) -> float:
@@ -172,6 +176,7 @@ class _Run:
     wall: float
     release: _Release
     window: _Window
+    path: np.ndarray  # (T, 4): time and object centre, every PATH_EVERY seconds
 
 
 def _ids(m: Any, model: MjcfModel) -> _Ids:
@@ -304,6 +309,8 @@ def _step_through(
     f6 = np.zeros(6)
     pi = 0
     report_every = max(1, n_steps // 100)
+    path_every = max(1, round(PATH_EVERY / dt))
+    path = [np.r_[0.0, start_pos]]
     t_loop = time.perf_counter()
     for step in range(n_steps):
         t = step * dt
@@ -319,12 +326,14 @@ def _step_through(
             _track(ph, d, ids, rel)
         if window_start <= t < b.gravity:
             _accumulate(window, m, d, ids, f6)
+        if (step + 1) % path_every == 0:
+            path.append(np.r_[t + dt, d.xpos[ids.obj]])
         if progress is not None and step % report_every == 0:
             progress(step / n_steps)
     wall = time.perf_counter() - t_loop
     if progress is not None:
         progress(1.0)
-    return _Run(n_steps, wall, rel, window)
+    return _Run(n_steps, wall, rel, window, np.asarray(path))
 
 
 def run_scenario(
@@ -372,5 +381,6 @@ def run_scenario(
         compile_time=compile_time,
         gravity_force=gravity_force,
         qpos_at_release=run.release.qpos,
+        object_path=run.path,
         ctrl_final=np.asarray(refs.final, dtype=float).copy(),
     )
