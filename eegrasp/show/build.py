@@ -157,7 +157,7 @@ def plan_scene(plan: ShowPlan, hand: Any | None, notes: tuple[str, ...] = ()) ->
     surface = superquadric_surface(plan.a, plan.epsilon, plan.position, plan.rotation)
     items: list[Item] = [surface]
     contacts, legend = contact_items(plan, length)
-    items += contacts + crossing_items(plan, 0.04 * length)
+    items += contacts + crossing_items(plan, 0.07 * length)
     postures: dict[str, np.ndarray] = {}
     geometry = None
     if hand is not None:
