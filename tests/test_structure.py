@@ -38,7 +38,6 @@ LONG_FUNCTION_ALLOWED: dict[str, str] = {
     "eegrasp/objects/io.py:load_object": "inputs (#9 point 5) splits it",
     "eegrasp/sim/plan_input.py:read_plan": "core (#9 point 1: one typed Plan) replaces it",
     "eegrasp/driver/session.py:Session._stream": "core (#9 point 7: session.py split) splits it",
-    # quality (#9 point 4): being split, one module at a time
 }
 
 

@@ -319,7 +319,7 @@ def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, 
             elif s.kind == "capsule":
                 shapes.append(capsule_shape(origin, s.size[0], s.size[1], raw.file, s.place))
             elif s.kind == "ellipsoid":
-                shapes.append(ellipsoid_shape(origin, s.size, raw.file, s.place))  # type: ignore[arg-type]
+                shapes.append(ellipsoid_shape(origin, s.size, raw.file, s.place))
             else:
                 raise InputError.at(raw.file, s.place, f"unknown collision geometry {s.kind!r}",
                                     "use box, cylinder, sphere or mesh")

@@ -87,8 +87,9 @@ class _Parser:
         if not self.tokens:
             raise ExpressionError("empty expression")
         node = self.additive()
-        if self.peek() is not None:
-            raise ExpressionError(f"unexpected {self.peek()[1]!r}")  # type: ignore[index]
+        extra = self.peek()
+        if extra is not None:
+            raise ExpressionError(f"unexpected {extra[1]!r}")
         return node
 
     def additive(self) -> Node:

@@ -15,6 +15,7 @@ import numpy as np
 
 from eegrasp.errors import InputError
 from eegrasp.hand.model import Shape
+from eegrasp.vec import vec3
 
 MAX_MESH_BYTES = 64 * 1024 * 1024  # one collision mesh file; real hand meshes are far smaller
 MAX_MESH_FACES = 2_000_000
@@ -138,7 +139,7 @@ def mesh_shape(
     if sum(1 for s in scale if s < 0) % 2 == 1:
         f = f[:, ::-1]
     return Shape(kind="mesh", origin=origin, vertices=v, faces=np.ascontiguousarray(f), source=str(path),
-                 scale=tuple(float(s) for s in scale))  # type: ignore[arg-type]
+                 scale=vec3(scale))
 
 
 def primitive_shape(kind: str, origin: np.ndarray, size: tuple[float, ...], file: object, place: str) -> Shape:
@@ -186,12 +187,12 @@ def capsule_shape(origin: np.ndarray, radius: float, length: float, file: object
     return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source=f"capsule r={radius:g} l={length:g}")
 
 
-def ellipsoid_shape(origin: np.ndarray, semi_axes: tuple[float, float, float], file: object, place: str) -> Shape:
+def ellipsoid_shape(origin: np.ndarray, semi_axes: tuple[float, ...], file: object, place: str) -> Shape:
     """An ellipsoid with the given semi-axes (m) as a closed mesh."""
     if len(semi_axes) != 3 or any(not np.isfinite(a) or a <= 0 for a in semi_axes):
         raise InputError.at(file, place, f"ellipsoid semi-axes {list(semi_axes)} must be finite and > 0",
                             "give three sizes in metres")
-    v, f = _round_mesh(1.0, 0.0, tuple(float(a) for a in semi_axes))  # type: ignore[arg-type]
+    v, f = _round_mesh(1.0, 0.0, vec3(semi_axes))
     return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source="ellipsoid " + " ".join(
         f"{a:g}" for a in semi_axes))
 

@@ -375,17 +375,17 @@ def shared_actuator_stops(hand: Any, regions: tuple[Region, ...], tol: float = 1
     """
     fingers = {f.name: f for f in hand.fingers}
     out = list(regions)
-    groups: dict[tuple[int, ...], list[int]] = {}
+    groups: dict[tuple[int, ...], list[tuple[int, float]]] = {}  # motor → (region, stroke at contact)
     for i, r in enumerate(regions):
         ids = tuple(int(a) for a in fingers[r.finger].actuator_ids)
         if len(ids) == 1 and not r.empty and r.stroke_at_contact is not None:
-            groups.setdefault(ids, []).append(i)
+            groups.setdefault(ids, []).append((i, r.stroke_at_contact))
     for members in groups.values():
-        first = min(regions[i].stroke_at_contact for i in members)  # type: ignore[type-var]
-        leader = next(regions[i].finger for i in members if regions[i].stroke_at_contact == first)
-        for i in members:
+        first = min(stroke for _, stroke in members)
+        leader = next(regions[i].finger for i, stroke in members if stroke == first)
+        for i, stroke in members:
             r = regions[i]
-            if r.stroke_at_contact - first > tol:  # type: ignore[operator]
+            if stroke - first > tol:
                 na = r.qa.shape[1]
                 out[i] = Region(r.finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), r.crossings, None,
                                 r.sampled_on_surface, f"its motor stops when {leader} touches first")
