@@ -171,7 +171,7 @@ def _hull_vertices(vertices: np.ndarray) -> np.ndarray | None:
     return v[np.sort(hull.vertices)]
 
 
-def link_fingers(hand: Any) -> dict[str, str | None]:
+def link_fingers(hand: Hand) -> dict[str, str | None]:
     """Map each link to the finger whose chain alone contains it (None for palm/shared links)."""
     owners: dict[str, list[str]] = {link: [] for link in hand.links}
     for finger in hand.fingers:
@@ -204,7 +204,7 @@ def _polyfit(x: np.ndarray, y: np.ndarray, deg: int) -> tuple[tuple[float, float
     return (float(c[0]), float(c[1]), float(c[2]), float(c[3]), float(c[4])), err
 
 
-def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
+def fit_couplings(hand: Hand, samples: int = 201) -> tuple[CouplingFit, ...]:
     """Express every non-actuated, non-fixed joint as a quartic of its actuated root (or at rest).
 
     The target is `hand.joint_positions` (the hand's own coupling evaluation, chains resolved,
@@ -221,7 +221,7 @@ def fit_couplings(hand: Any, samples: int = 201) -> tuple[CouplingFit, ...]:
             continue
         root = hand.mimic_root(joint.name) if joint.mimic is not None and not joint.passive else None
         if root is None:
-            rest = float(getattr(joint, "rest", 0.0) or 0.0)
+            rest = float(joint.rest or 0.0)
             fits.append(CouplingFit(joint.name, None, (rest, 0.0, 0.0, 0.0, 0.0), 0.0, True, "rest"))
             continue
         a = hand.actuator_index[root]
@@ -306,7 +306,7 @@ def _motors(hand: Hand, stiffness: np.ndarray | list[float] | None) -> _Motors:
     na = len(hand.actuators)
     warnings: list[str] = []
     if stiffness is None:
-        data_k = getattr(getattr(hand, "data", None), "stiffness", None)
+        data_k = hand.data.stiffness
         if data_k is None:
             warnings.append(
                 f"hand {hand.name!r} states no motor stiffness; using {DEFAULT_STIFFNESS} per motor "
@@ -318,7 +318,7 @@ def _motors(hand: Hand, stiffness: np.ndarray | list[float] | None) -> _Motors:
     K = np.asarray(stiffness, dtype=float).reshape(-1)
     if K.shape != (na,) or np.any(K <= 0) or not np.all(np.isfinite(K)):
         raise ValueError(f"stiffness must be {na} positive numbers, got {K.tolist()}")
-    torque_limit = getattr(getattr(hand, "data", None), "torque_limit", None)
+    torque_limit = hand.data.torque_limit
     return _Motors(K, torque_limit, tuple(warnings))
 
 
@@ -329,8 +329,7 @@ def _friction_table(
     finger_names = {f.name for f in hand.fingers}
     friction: dict[str | None, tuple[float, float]] = {}
     for f in hand.fingers:
-        mu = getattr(f, "friction", None)
-        gamma = getattr(f, "torsion_friction", None)
+        mu, gamma = f.friction, f.torsion_friction
         friction[f.name] = (float(mu) if mu is not None else DEFAULT_FRICTION, float(gamma or 0.0))
     for name, val in (finger_friction or {}).items():
         if name in finger_names:
@@ -343,7 +342,7 @@ def _friction_table(
 def _shape_geom(link: str, k: int, shape: Shape, s: SimSettings) -> _Geom:
     """The geom type and size of one collision shape; a mesh becomes its convex hull, an asset."""
     name = quoteattr(f"{link}/{k}")
-    size = np.asarray(getattr(shape, "size", ()) or (), dtype=float)
+    size = np.asarray(shape.size or (), dtype=float)
     if shape.kind == "box":
         return _Geom(f'type="box" size="{_vec(size / 2)}"')
     if shape.kind == "cylinder":
@@ -504,7 +503,7 @@ def _document(name: str, s: SimSettings, world: _Fragment, actuators: tuple[str,
 
 
 def build_mjcf(
-    hand: Any,
+    hand: Hand,
     *,
     stiffness: np.ndarray | list[float] | None = None,
     obj: ObjectSpec | None = None,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object
 from eegrasp.sim.report import build_report
 from eegrasp.sim.scenario import Criteria, MotorRefs, Timeline, run_scenario
 from eegrasp.vec import vec3
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,7 @@ def _check_options(opt: SimulateOptions) -> None:
         raise InputError.at("--density", None, f"{opt.density} is not positive", "give a density in kg/m³")
 
 
-def _contact_friction(plan: SimPlan, hand: Any, profile: str | Path) -> dict[str, tuple[float, float]]:
+def _contact_friction(plan: SimPlan, hand: Hand, profile: str | Path) -> dict[str, tuple[float, float]]:
     """(sliding, torsional) friction of each planned contact's finger; torsion from the profile where unset."""
     friction = {c.finger: (c.friction, c.torsion_friction) for c in plan.contacts}
     finger_names = {f.name for f in hand.fingers}
@@ -85,7 +88,7 @@ class _Refs:
     clamped: bool
 
 
-def _motor_refs(plan: SimPlan, hand: Any) -> _Refs:
+def _motor_refs(plan: SimPlan, hand: Hand) -> _Refs:
     """Open (zero, clamped), pre-grasp and final references within the hand's motor limits."""
     lo = np.asarray(hand.actuator_lower, dtype=float)
     hi = np.asarray(hand.actuator_upper, dtype=float)
@@ -99,7 +102,7 @@ def _motor_refs(plan: SimPlan, hand: Any) -> _Refs:
 
 def simulate_plan(
     plan: SimPlan,
-    hand: Any,
+    hand: Hand,
     profile: str | Path,
     options: SimulateOptions | None = None,
     progress: Callable[[float], None] | None = None,
@@ -111,7 +114,7 @@ def simulate_plan(
     opt = options or SimulateOptions()
     _check_options(opt)
     check_motors(plan, hand, profile)
-    warnings: list[str] = list(getattr(hand, "warnings", ()))
+    warnings: list[str] = list(hand.warnings)
     mass, mass_source = object_mass(plan, opt.density)
     g, g_source = gravity_vector(plan)
     settings = SimSettings(
@@ -163,11 +166,11 @@ def simulate_plan(
     return report, scene
 
 
-def _finger_torsion(hand: Any, name: str) -> float:
+def _finger_torsion(hand: Hand, name: str) -> float:
     """The profile's torsional friction for a finger (0 when unset)."""
     for f in hand.fingers:
         if f.name == name:
-            return float(getattr(f, "torsion_friction", 0.0) or 0.0)
+            return float(f.torsion_friction or 0.0)
     return 0.0
 
 
