@@ -18,7 +18,7 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from eegrasp.cli import check, extract, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
+from eegrasp.cli import check, extract, fit, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
 from eegrasp.cli.app import app  # noqa: E402
 from eegrasp.errors import EegraspError  # noqa: E402
 

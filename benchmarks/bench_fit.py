@@ -1,0 +1,120 @@
+"""Superquadric recovery (`eegrasp fit`) on random superquadrics, EMS's protocol (Liu et al., CVPR 2022).
+
+Run:  PYTHONPATH=. python benchmarks/bench_fit.py [--trials 50] [--cases clean,noise1,...] [--sizes]
+
+Each trial: exponents uniform in [0.1, 2], semi-axes uniform in [1, 10] cm, a uniformly random
+rotation, a centre within ±5 cm; 2,000 points spread evenly over the surface. Noise: Gaussian with
+σ = 1 % or 5 % of the largest semi-axis on each coordinate. Outliers: a fraction of the 2,000
+points replaced by points uniform in the surface's bounding box doubled about its centre. Half view:
+the points a distant camera looking along a random direction v sees (n·v < 0), about half, drawn
+until there are 2,000. Error: the mean |radial distance| of 2,000 fresh true-surface points to the
+fitted superquadric, ÷ the largest true semi-axis (so an equivalent re-parameterisation scores 0).
+Time: the wall time of `recover` (one core of this machine, shared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from eegrasp.fit.ems import FitSettings, recover
+from eegrasp.fit.sampling import sample_superquadric
+from eegrasp.objects.superquadric import Superquadric
+
+CASES = {
+    "clean": dict(),
+    "noise1": dict(noise=0.01),
+    "noise5": dict(noise=0.05),
+    "out20": dict(outliers=0.2),
+    "out50": dict(outliers=0.5),
+    "noise1+out20": dict(noise=0.01, outliers=0.2),
+    "half": dict(half=True),
+    "half+noise1": dict(half=True, noise=0.01),
+}
+
+
+def random_sq(rng: np.random.Generator) -> Superquadric:
+    """A random superquadric of the protocol."""
+    return Superquadric(
+        rng.uniform(0.01, 0.10, 3),
+        rng.uniform(0.1, 2.0, 2),
+        rng.uniform(-0.05, 0.05, 3),
+        Rotation.random(random_state=int(rng.integers(2**31))).as_matrix(),
+    )
+
+
+def make_cloud(sq: Superquadric, n: int, rng: np.random.Generator, noise=0.0, outliers=0.0, half=False) -> np.ndarray:
+    """The cloud of one trial."""
+    n_in = round(n * (1 - outliers))
+    if half:
+        v = rng.normal(size=3)
+        v /= np.linalg.norm(v)
+        pts = np.empty((0, 3))
+        while len(pts) < n_in:
+            p = sample_superquadric(sq, 2 * n_in, rng)
+            pts = np.vstack([pts, p[sq.normals(p) @ v < 0]])
+        pts = pts[:n_in]
+    else:
+        pts = sample_superquadric(sq, n_in, rng)
+    if noise:
+        pts = pts + rng.normal(scale=noise * sq.max_semi_axis, size=pts.shape)
+    if outliers:
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        mid, half_ext = (lo + hi) / 2, (hi - lo)
+        pts = np.vstack([pts, rng.uniform(mid - half_ext, mid + half_ext, size=(n - n_in, 3))])
+        pts = pts[rng.permutation(len(pts))]
+    return pts
+
+
+def surface_error(true: Superquadric, fit: Superquadric, rng: np.random.Generator) -> float:
+    """Mean |radial distance| of true-surface points to the fitted surface ÷ the largest true semi-axis."""
+    return float(np.mean(np.abs(fit.radial_distance(sample_superquadric(true, 2000, rng)))) / true.max_semi_axis)
+
+
+def run_case(name: str, trials: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Errors and times of `trials` fits of one case."""
+    rng = np.random.default_rng(seed)
+    errs, times = [], []
+    for _ in range(trials):
+        sq = random_sq(rng)
+        pts = make_cloud(sq, n, rng, **CASES[name])
+        t = time.perf_counter()
+        rec = recover(pts, FitSettings())
+        times.append(time.perf_counter() - t)
+        errs.append(surface_error(sq, rec.superquadric, rng))
+    return np.array(errs), np.array(times)
+
+
+def main() -> None:
+    """Print the table of the cases and, with --sizes, time against cloud size."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--points", type=int, default=2000)
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--sizes", action="store_true", help="also time 1 % noise + 20 % outliers at 300…10k points")
+    args = ap.parse_args()
+    print(f"{'case':14s} {'median %':>9s} {'p90 %':>8s} {'<1 %':>6s} {'median ms':>10s} {'p90 ms':>8s}")
+    for name in args.cases.split(","):
+        e, t = run_case(name, args.trials, args.points, args.seed)
+        print(
+            f"{name:14s} {100 * np.median(e):9.3f} {100 * np.quantile(e, 0.9):8.2f} "
+            f"{100 * np.mean(e < 0.01):5.0f}% {1e3 * np.median(t):10.1f} {1e3 * np.quantile(t, 0.9):8.1f}",
+            flush=True,
+        )
+    if args.sizes:
+        print(f"\n{'points':>7s} {'median %':>9s} {'median ms':>10s}  (1 % noise + 20 % outliers)")
+        for n in (300, 1000, 3000, 10000):
+            e, t = run_case("noise1+out20", max(10, args.trials // 2), n, args.seed)
+            print(f"{n:7d} {100 * np.median(e):9.3f} {1e3 * np.median(t):10.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

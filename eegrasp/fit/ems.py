@@ -1,0 +1,280 @@
+"""Outlier-aware superquadric recovery: EM over a Gaussian–uniform mixture with a similarity search.
+
+The model (in the spirit of EMS, Liu et al., CVPR 2022): a point is either an inlier, on the surface
+up to Gaussian noise of variance σ² along its ray (radial distance d, `radial.py`), spread over the
+surface area A, or an outlier, uniform over the cloud's bounding box of volume V, with prior weight
+w. EM alternates
+
+- E-step: the posterior inlier probability p_i = 1 / (1 + c·exp(d_i²/2σ²)), c = w/(1−w)·A·√(2πσ²)/V;
+- M-step: a few bounded trust-region steps (scipy `least_squares`, exact Jacobian) on Σ p_i d_i²,
+  then closed-form σ² = Σ p d² / Σ p and w = 1 − mean(p);
+- S-step: when the cost stops falling, a similarity search over the superquadric's near-symmetric
+  re-parameterisations (the axes relabelled cyclically with the exponents exchanged; the 45° dual of
+  a square-ish cross-section, ε ↔ 2 − ε) — the local minima EM alone gets stuck in. A candidate is
+  refined briefly and kept when it lowers the weighted cost.
+
+Work is done in a normalised frame (the cloud centred and scaled to unit size), on at most
+`max_points` points drawn with the seeded generator; a final E- and M-step runs on every point.
+Several starts are tried (the principal axes at the centroid, and centres pushed back along the
+direction a single depth view looks in) and the one with the best mixture likelihood wins, which is
+what recovers half views (docs/fit.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from eegrasp.fit.radial import radial, rodrigues, rotation
+from eegrasp.objects.superquadric import Superquadric
+
+EPS_MIN, EPS_MAX = 0.1, 2.0
+_R2 = np.sqrt(2.0)
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Knobs of the recovery (defaults are the benchmarked ones)."""
+
+    outlier_ratio: float = 0.1  # prior outlier weight w at the start (then re-estimated)
+    max_em: int = 30
+    inner_steps: int = 4  # least_squares evaluations per M-step
+    tol: float = 1e-3  # relative cost decrease below which the S-step runs / EM stops
+    max_switch: int = 3
+    switch_every: int = 8  # run the S-step after this many iterations without one, converged or not
+    adapt_outliers: bool = True  # re-estimate w in every M-step (else keep the prior)
+    max_outlier_ratio: float = 0.9
+    refine_tol: float = 1e-3  # the same on the full sample, after the search
+    refine_steps: int = 4
+    max_points: int = 3000  # EM on a seeded subsample of at most this many points
+    coarse_points: int = 400  # the similarity search and the starts run on this many first
+    partial_coverage: float = 0.8  # below this fraction of the surface covered, try the view starts
+    seed: int = 0
+    view: tuple[float, float, float] | None = None  # direction the camera looks in (input frame), if known
+
+
+@dataclass(frozen=True, eq=False)
+class Recovery:
+    """A recovered superquadric (input frame) with the mixture's state on every input point."""
+
+    superquadric: Superquadric
+    distance: np.ndarray  # (N,) signed radial distance of each point, m
+    inlier_prob: np.ndarray  # (N,) posterior probability of being on the surface
+    sigma: float  # noise scale, m
+    outlier_ratio: float
+    iterations: int
+    switches: int
+    log_likelihood: float  # per point, in the normalised frame (compares starts)
+
+
+@dataclass
+class _State:
+    x: np.ndarray
+    R_ref: np.ndarray
+    sigma2: float
+    w: float
+
+
+def _area(x: np.ndarray) -> float:
+    """Surface area estimate: Thomsen's ellipsoid area, scaled toward the box's as the exponents fall."""
+    a = x[2:5]
+    pp = 1.6075
+    ell = 4 * np.pi * ((np.prod(a[[0, 1]]) ** pp + np.prod(a[[1, 2]]) ** pp + np.prod(a[[0, 2]]) ** pp) / 3) ** (1 / pp)
+    box = 8 * (a[0] * a[1] + a[1] * a[2] + a[0] * a[2])
+    t = np.clip(1.0 - min(x[0], x[1]), 0.0, 1.0)
+    return float(ell + t * (box - ell))
+
+
+def _posterior(d: np.ndarray, st: _State, V: float) -> tuple[np.ndarray, float]:
+    """E-step: inlier posteriors and the mean log-likelihood of the mixture."""
+    s2 = st.sigma2
+    log_in = np.log1p(-st.w) - np.log(_area(st.x)) - 0.5 * np.log(2 * np.pi * s2) - d**2 / (2 * s2)
+    log_out = np.full_like(d, np.log(st.w) - np.log(V))
+    tot = np.logaddexp(log_in, log_out)
+    return np.exp(log_in - tot), float(tot.mean())
+
+
+def _bounds(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Box bounds on x for a normalised cloud (rotation vector free)."""
+    ext = float(np.abs(P).max())
+    lb = np.array([EPS_MIN, EPS_MIN, 0.01, 0.01, 0.01, -np.inf, -np.inf, -np.inf, -ext, -ext, -ext])
+    ub = np.array([EPS_MAX, EPS_MAX, 2 * ext, 2 * ext, 2 * ext, np.inf, np.inf, np.inf, ext, ext, ext])
+    return lb, ub
+
+
+def _mstep(st: _State, P: np.ndarray, p: np.ndarray, steps: int, bounds) -> tuple[np.ndarray, np.ndarray, float]:
+    """A few trust-region steps on Σ p d²; returns the parameters, the new reference rotation and the cost."""
+    sw = np.sqrt(p)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        return sw * radial(x, P, st.R_ref)[0]
+
+    def jac(x: np.ndarray) -> np.ndarray:
+        return sw[:, None] * radial(x, P, st.R_ref, jac=True)[1]
+
+    x0 = np.clip(st.x, bounds[0], bounds[1])
+    res = least_squares(fun, x0, jac=jac, bounds=bounds, method="trf", max_nfev=steps, x_scale="jac")
+    U, _, Vt = np.linalg.svd(rotation(res.x, st.R_ref))  # re-orthonormalise: products drift
+    R = U @ Vt
+    x = res.x.copy()
+    x[5:8] = 0.0
+    return x, R, float(2 * res.cost)
+
+
+def _candidates(x: np.ndarray, R: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Near-equivalent re-parameterisations to restart from: cyclic axis relabels and 45° duals."""
+    out = []
+    for shift in (0, 1, 2):
+        perm = np.roll(np.arange(3), -shift)
+        Rp = R[:, perm]
+        a = x[2:5][perm]
+        e = x[:2] if shift == 0 else x[[1, 0]]
+        if shift:
+            out.append((np.concatenate([e, a, [0, 0, 0], x[8:11]]), Rp))
+        ratio = a[0] / a[1]
+        if 0.6 < ratio < 1 / 0.6:
+            e2 = e[1]
+            k = (1 - _R2) * e2 + _R2 if e2 <= 1 else (_R2 / 2 - 1) * e2 + 2 - _R2 / 2
+            s = k * min(a[0], a[1])
+            Rz = rodrigues(np.array([0.0, 0.0, np.pi / 4]))
+            xn = np.concatenate([[e[0], np.clip(2 - e2, EPS_MIN, EPS_MAX)], [s, s, a[2]], [0, 0, 0], x[8:11]])
+            out.append((xn, Rp @ Rz))
+    return out
+
+
+def _switch(st: _State, P: np.ndarray, p: np.ndarray, cost: float, settings: FitSettings, bounds) -> bool:
+    """S-step: try the candidates in order of their cost, keep the first that beats `cost`."""
+    cands = _candidates(st.x, st.R_ref)
+    costs = [float(np.sum(p * radial(np.clip(x, *bounds), P, R)[0] ** 2)) for x, R in cands]
+    for i in np.argsort(costs):
+        x, R = cands[i]
+        trial = _State(np.clip(x, *bounds), R, st.sigma2, st.w)
+        xn, Rn, c = _mstep(trial, P, p, settings.inner_steps, bounds)
+        if c < cost:
+            st.x, st.R_ref = xn, Rn
+            st.sigma2 = max(c / max(p.sum(), 1e-12), _SIG2_MIN)
+            return True
+    return False
+
+
+_SIG2_MIN = 1e-10  # floor on σ² in the normalised frame (a clean cloud would otherwise collapse it)
+
+
+def _em(
+    st: _State, P: np.ndarray, V: float, settings: FitSettings, max_switch: int, tol: float, steps: int
+) -> tuple[_State, int, int, float]:
+    """Run EM + S-steps from one start; returns the final state, iterations, switches, log-likelihood."""
+    bounds = _bounds(P)
+    cost, switches, it, last = np.inf, 0, 0, 0
+    for it in range(1, settings.max_em + 1):
+        d = radial(st.x, P, st.R_ref)[0]
+        p, _ = _posterior(d, st, V)
+        x, R, cost_n = _mstep(st, P, p, steps, bounds)
+        rel = (cost - cost_n) / max(cost_n, 1e-300) if np.isfinite(cost) else np.inf
+        st.x, st.R_ref, cost = x, R, cost_n
+        st.sigma2 = max(cost_n / max(p.sum(), 1e-12), _SIG2_MIN)
+        if settings.adapt_outliers:
+            st.w = float(np.clip(1.0 - p.mean(), 1e-3, settings.max_outlier_ratio))
+        stalled = max_switch > switches and it - last >= settings.switch_every  # slow creep (w rising)
+        if rel < tol or stalled:
+            if rel < tol and (switches >= max_switch or cost_n < 1e-12):
+                break
+            switches, last = switches + 1, it
+            if not _switch(st, P, p, cost, settings, bounds) and it > 4 and rel < tol:
+                break
+    d = radial(st.x, P, st.R_ref)[0]
+    _, ll = _posterior(d, st, V)
+    return st, it, switches, ll
+
+
+def _starts(P: np.ndarray, settings: FitSettings) -> list[_State]:
+    """Initial states: principal axes at the centroid, and centres pushed back along the view."""
+    c = np.median(P, axis=0)
+    C = np.cov((P - c).T)
+    _, vecs = np.linalg.eigh(C)
+    R0 = vecs[:, ::-1].copy()
+    if np.linalg.det(R0) < 0:
+        R0[:, 2] *= -1
+    q = (P - c) @ R0
+    a0 = np.maximum(2.0 * np.median(np.abs(q), axis=0), 0.02)
+    starts = [
+        _State(np.concatenate([[1.0, 1.0], a0, [0, 0, 0], c]), R0, float(np.mean(a0) / 10) ** 2, settings.outlier_ratio)
+    ]
+    view = _view_direction(P, c, R0, settings)
+    for depth in (0.5, 1.0):
+        cv = c + view * depth * float(np.max(a0))
+        starts.append(
+            _State(np.concatenate([[1.0, 1.0], a0, [0, 0, 0], cv]), R0, starts[0].sigma2, settings.outlier_ratio)
+        )
+    return starts
+
+
+def _view_direction(P: np.ndarray, c: np.ndarray, R0: np.ndarray, settings: FitSettings) -> np.ndarray:
+    """The direction the camera looks in: given, or the least-spread axis oriented away from the bulge."""
+    if settings.view is not None:
+        v = np.asarray(settings.view, dtype=float)
+        return v / np.linalg.norm(v)
+    n = R0[:, 2]
+    # a cap bulges toward the camera: its points sit on the camera side of their mean more often than not
+    skew = float(np.mean(((P - c) @ n) ** 3))
+    return n if skew < 0 else -n
+
+
+def _best(runs: list[tuple[_State, int, int, float]], P: np.ndarray, V: float) -> tuple[_State, int, int, float]:
+    """The run whose surface explains the points best under one common noise level and outlier weight.
+
+    Each run's own σ and w are nuisance parameters: a run that calls half the cloud outliers and fits
+    the rest tightly would win on its own likelihood. Scoring every surface with the largest σ² and w
+    of the runs compares the geometry alone.
+    """
+    if len(runs) == 1:
+        return runs[0]
+    s2 = max(r[0].sigma2 for r in runs)
+    w = max(r[0].w for r in runs)
+    scores = [_posterior(radial(r[0].x, P, r[0].R_ref)[0], _State(r[0].x, r[0].R_ref, s2, w), V)[1] for r in runs]
+    return runs[int(np.argmax(scores))]
+
+
+def _subsample(P: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """At most n of the points, drawn without replacement in their original order."""
+    return P if len(P) <= n else P[np.sort(rng.choice(len(P), n, replace=False))]
+
+
+def recover(points: np.ndarray, settings: FitSettings | None = None) -> Recovery:
+    """Recover a superquadric from an (N,3) cloud (validated: finite, ≥ 20 points, not flat)."""
+    from eegrasp.fit.quality import coverage
+
+    settings = settings or FitSettings()
+    rng = np.random.default_rng(settings.seed)
+    pts = np.asarray(points, dtype=float)
+    t0 = pts.mean(axis=0)
+    scale = float(np.abs(pts - t0).max()) / 2.0
+    P_all = (pts - t0) / scale
+    P = _subsample(P_all, settings.max_points, rng)
+    P_coarse = _subsample(P, settings.coarse_points, rng)
+    V = float(np.prod(np.ptp(P_all, axis=0)))
+    starts = _starts(P_coarse, settings)
+    runs = [_em(starts[0], P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps)]
+    st = runs[0][0]
+    p, _ = _posterior(radial(st.x, P_coarse, st.R_ref)[0], st, V)
+    sq = Superquadric(st.x[2:5], st.x[:2], st.x[8:11], st.R_ref)
+    if coverage(sq, P_coarse[p > 0.5], rng) < settings.partial_coverage:
+        # a partial view: also start from centres behind the visible surface
+        runs += [
+            _em(s0, P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps) for s0 in starts[1:]
+        ]
+    st, it, sw, _ = _best(runs, P_coarse, V)
+    if len(P) > len(P_coarse):  # refine on the full (sub)sample, no more switching
+        st, it2, _, _ = _em(st, P, V, settings, 0, settings.refine_tol, settings.refine_steps)
+        it += it2
+    if len(P) < len(P_all):  # polish on every point
+        p, _ = _posterior(radial(st.x, P_all, st.R_ref)[0], st, V)
+        st.x, st.R_ref, cost = _mstep(st, P_all, p, settings.inner_steps, _bounds(P_all))
+        st.sigma2 = max(cost / max(p.sum(), 1e-12), _SIG2_MIN)
+    d = radial(st.x, P_all, st.R_ref)[0]
+    p, ll = _posterior(d, st, V)
+    x = st.x
+    sq = Superquadric(x[2:5] * scale, x[:2], x[8:11] * scale + t0, st.R_ref)
+    return Recovery(sq, d * scale, p, float(np.sqrt(st.sigma2) * scale), st.w, it, sw, ll)

@@ -1,0 +1,88 @@
+"""The radial distance of points to a superquadric and its exact Jacobian in the 11 fit parameters.
+
+Parameters x = [ε1, ε2, a1, a2, a3, ω1, ω2, ω3, t1, t2, t3]: the rotation is R = R_ref·exp([ω]×)
+(a rotation vector about a reference that the fitter re-anchors after every step, so there is no
+gimbal lock), t the centre. For a point p, q = Rᵀ(p − t) and d = |q|·(1 − 1/G) with
+G = F^(ε1/2), the homogeneous form of the inside-outside function (docs/objects.md). Everything is
+computed from the logs of |q_i|/a_i, so tiny exponents and far points neither overflow nor give NaN,
+and the derivatives of log G are convex weights (softmax-like), which keeps them bounded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_TINY = 1e-300
+
+
+def rodrigues(w: np.ndarray) -> np.ndarray:
+    """The rotation matrix exp([w]×) of a rotation vector (3,)."""
+    th = float(np.linalg.norm(w))
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(th) / th * K + (1.0 - np.cos(th)) / th**2 * (K @ K)
+
+
+def _right_jacobian(w: np.ndarray) -> np.ndarray:
+    """The right Jacobian J_r of SO(3): exp(w + δ) ≈ exp(w)·exp([J_r δ]×)."""
+    th = float(np.linalg.norm(w))
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-8:
+        return np.eye(3) - 0.5 * K
+    return np.eye(3) - (1.0 - np.cos(th)) / th**2 * K + (th - np.sin(th)) / th**3 * (K @ K)
+
+
+def rotation(x: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
+    """The fit's rotation (object → input frame) for parameters x."""
+    return R_ref @ rodrigues(x[5:8])
+
+
+def radial(x: np.ndarray, P: np.ndarray, R_ref: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """Signed radial distances d (N,) of points P (N,3) and, when asked, ∂d/∂x (N,11)."""
+    e1, e2 = float(x[0]), float(x[1])
+    a = x[2:5]
+    R = rotation(x, R_ref)
+    D = P - x[8:11]
+    q = D @ R
+    absq = np.abs(q)
+    with np.errstate(divide="ignore"):
+        lq = np.log(np.maximum(absq, _TINY * a))  # log|q_i|
+    lr = lq - np.log(a)  # log(|q_i|/a_i)
+    al, be = 2.0 / e2 * lr[:, 0], 2.0 / e2 * lr[:, 1]
+    Ls = np.logaddexp(al, be)
+    u, v = e2 / e1 * Ls, 2.0 / e1 * lr[:, 2]
+    logF = np.logaddexp(u, v)
+    logG = 0.5 * e1 * logF
+    r = np.sqrt(np.einsum("ij,ij->i", q, q))
+    with np.errstate(over="ignore", divide="ignore"):
+        inv_g = np.exp(-logG)
+    d = r * (1.0 - inv_g)
+    if not jac:
+        return d, None
+    wu = np.exp(u - logF)
+    wv = 1.0 - wu
+    wx = np.exp(al - Ls)
+    wy = 1.0 - wx
+    s = r * inv_g  # r/G: ∂d/∂θ = s·∂logG/∂θ for every θ but q through r
+    J = np.empty((len(P), 11))
+    J[:, 0] = s * 0.5 * (logF - wu * u - wv * v)
+    J[:, 1] = s * 0.5 * wu * (Ls - wx * al - wy * be)
+    J[:, 2] = -s * wu * wx / a[0]
+    J[:, 3] = -s * wu * wy / a[1]
+    J[:, 4] = -s * wv / a[2]
+    sgn = np.sign(q)
+    with np.errstate(over="ignore", under="ignore"):
+        gx = sgn[:, 0] * wu * np.exp(al - Ls - lq[:, 0])
+        gy = sgn[:, 1] * wu * np.exp(be - Ls - lq[:, 1])
+        gz = sgn[:, 2] * np.exp(v - logF - lq[:, 2])
+    rs = np.where(r > 0, r, 1.0)
+    g = q * ((1.0 - inv_g) / rs)[:, None]
+    g[:, 0] += s * gx
+    g[:, 1] += s * gy
+    g[:, 2] += s * gz
+    g[~np.isfinite(g)] = 0.0  # ∂d/∂q
+    J[:, 5:8] = np.cross(g, q) @ _right_jacobian(x[5:8])  # q(ω+δ) ≈ q + q × (J_r δ)
+    J[:, 8:11] = -g @ R.T  # ∂q/∂t = −Rᵀ
+    J[~np.isfinite(J)] = 0.0
+    return d, J
