@@ -14,7 +14,8 @@ def spacing(points: np.ndarray) -> float:
 
     tree = cKDTree(points)
     q = points[:: max(1, len(points) // 2000)]
-    return float(np.median(tree.query(q, k=2)[0][:, 1]))
+    nn = np.asarray(tree.query(q, k=2)[0])
+    return float(np.median(nn[:, 1]))
 
 
 def ransac_plane(

@@ -36,7 +36,8 @@ def coverage(sq: Superquadric, inliers: np.ndarray, rng: np.random.Generator) ->
     if len(inliers) < 2:
         return 0.0
     tree = cKDTree(inliers)
-    spacing = float(np.median(tree.query(inliers[:: max(1, len(inliers) // 500)], k=2)[0][:, 1]))
+    nn = np.asarray(tree.query(inliers[:: max(1, len(inliers) // 500)], k=2)[0])
+    spacing = float(np.median(nn[:, 1]))
     dist, _ = tree.query(sample_superquadric(sq, 400, rng), k=1)
     return float(np.mean(dist < max(0.1 * float(np.mean(sq.a)), 2.0 * spacing)))
 

@@ -302,17 +302,17 @@ def _pcd(path: Path, data: bytes) -> Geometry:
     if mode == "ascii":
         cols = sum(_count(path, "COUNT", c) for c in counts)
         lines = data[off:].decode("ascii", errors="replace").splitlines()[:n]
-        vals = _numbers(path, "data", " ".join(lines)) if n else np.zeros(0)
-        if vals.size != n * cols:
+        arr = _numbers(path, "data", " ".join(lines)) if n else np.zeros(0)
+        if arr.size != n * cols:
             raise InputError.at(
                 path,
                 "data",
-                f"POINTS says {n} points of {cols} values but the data holds {vals.size} values",
+                f"POINTS says {n} points of {cols} values but the data holds {arr.size} values",
                 "fix POINTS or the data",
             )
-        vals = vals.reshape(n, cols)
+        arr = arr.reshape(n, cols)
         starts = np.cumsum([0] + [int(c) for c in counts])
-        return Geometry(vals[:, [starts[fields.index(c)] for c in "xyz"]], None, "cloud")
+        return Geometry(arr[:, [starts[fields.index(c)] for c in "xyz"]], None, "cloud")
     if mode != "binary":
         raise InputError.at(
             path, "DATA", f"DATA {mode} is not supported", "save it as binary or ascii (pcl_convert_pcd_ascii_binary)"
@@ -344,7 +344,7 @@ def _text(path: Path, data: bytes) -> Geometry:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InputError.at(path, None, "not UTF-8 text", "give a text file of x y z lines") from None
-    rows = []
+    rows: list[list[float]] = []
     for i, line in enumerate(text.splitlines(), start=1):
         s = line.split("#", 1)[0].strip()
         if not s:
