@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eegrasp.driver.plan_input import DEPTH_LIMIT, validate_plan
+from eegrasp.driver.plan_input import DEPTH_LIMIT, contact_angles, validate_plan
 from eegrasp.driver.session import SendOptions, check_options
 from eegrasp.driver.stream import MIN_JERK_PEAK, PlanPath, build_stream, min_jerk
 from eegrasp.errors import InputError
@@ -35,7 +35,7 @@ def test_fixture_plan_is_valid() -> None:
     assert p.limits.tolist() == [[0.0, 0.9], [0.0, 0.9], [0.0, 0.9], [0.0, 1.3]]
     assert p.path.waypoints[-1].tolist() == [0.35, 0.35, 0.35, 0.48]
     assert p.caps_ma == (0, 0, 0, 0)
-    assert p.contact_angles == {0: 0.3, 1: 0.3, 2: 0.3, 3: 0.4}
+    assert contact_angles(p.plan, p.name) == {0: 0.3, 1: 0.3, 2: 0.3, 3: 0.4}
     assert len(p.sha256) == 64
     assert round(DEPTH_LIMIT, 3) == 1.665  # 3.3 N·m / 1.981511 N·m/rad
 
@@ -101,7 +101,7 @@ def test_grasp_depth_bounded_by_torque_limit() -> None:
     with pytest.raises(InputError, match="beyond contact"):
         check(d)
     d["contacts"][3]["motors_at_contact"][3] = 0.3  # 1.6 rad: fine
-    assert check(d).contact_angles[3] == 0.3
+    assert contact_angles(check(d).plan, "plan.json")[3] == 0.3
 
 
 def test_caps_from_plan_and_option() -> None:

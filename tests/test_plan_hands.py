@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from eegrasp.hand import load_hand
+from eegrasp.objects.io import ObjectSpec
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.plan import dumps_plan, plan_document
 from eegrasp.planner.pipeline import Planner, PlanSettings, PrimitiveColumn, check_hand
@@ -17,20 +18,12 @@ from tests.plan_rules import assert_valid
 G = 9.80665
 
 
-class _Spec:
-    """The few ObjectSpec fields plan_document reads, for an in-test superquadric."""
-
-    def __init__(self, sq: Superquadric) -> None:
-        self.superquadric, self.name, self.warnings = sq, sq.name, ()
-        self.euler_deg, self.euler_convention = (0.0, 0.0, 0.0), "ZYZ"
-
-
 def run(hand, sq: Superquadric, wrench, prims, settings: PlanSettings | None = None) -> dict:
     """Plan and return the validated JSON document."""
     settings = settings or PlanSettings()
     check_hand(hand, settings, "profile")
     res = Planner(settings).plan(hand, sq, np.asarray(wrench, float), prims)
-    doc = json.loads(dumps_plan(plan_document(res, hand, "profile", "0" * 64, _Spec(sq), settings)))
+    doc = json.loads(dumps_plan(plan_document(res, hand, "profile", "0" * 64, ObjectSpec(sq), settings)))
     assert_valid(doc)
     return doc
 

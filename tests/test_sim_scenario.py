@@ -63,7 +63,7 @@ def test_planned_squeeze_holds_with_hand_computed_forces() -> None:
     assert pen["max_m"] < 1e-4 and set(pen["per_link_m"]) <= {"left_pad", "right_pad"}
     sim = rep["simulation"]
     assert sim["timestep_s"] == 0.002 and sim["steps"] == 1000 and sim["simulated_s"] == pytest.approx(2.0)
-    assert rep["disturbance"]["force_n"] == pytest.approx(0.25 * 0.1 * 9.81)
+    assert rep["disturbance"]["force_n"] == pytest.approx(0.25 * 0.1 * 9.80665)
     assert rep["couplings"]["joints"][0]["kind"] == "linear"
 
 

@@ -77,7 +77,7 @@ def plan(
     from eegrasp.hand import load_hand
     from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object, parse_pose
-    from eegrasp.plan import dumps_plan, plan_document
+    from eegrasp.plan import Plan
     from eegrasp.planner.friction import with_object_friction
     from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand
 
@@ -102,7 +102,7 @@ def plan(
         sys.stderr.write(f"eegrasp: warning: {w}\n")
     result = Planner(settings).plan(hand, spec.superquadric, load, cols)
     digest = hashlib.sha256(profile.read_bytes()).hexdigest()
-    text = dumps_plan(plan_document(result, hand, str(profile), digest, spec, settings, timing=timing))
+    text = Plan.from_result(result, hand, str(profile), digest, spec, settings, timing=timing).to_json()
     if output is not None:
         write_atomic(output, text)
     else:

@@ -12,10 +12,11 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from eegrasp.driver import frames as hsp
+from eegrasp.driver import heri
 from eegrasp.driver.frames import Event, Fault, Mode, Msg, NakError
 
-TAU_S = 0.050
-MA_PER_RAD = 1.0 / 2.62 * 1000.0  # K_p / R_M: 381.7 mA per rad of error
+TAU_S = heri.TAU_S
+MA_PER_RAD = heri.MA_PER_RAD  # K_p / R_M: 381.7 mA per rad of error
 MAX_RATE_HZ = 500
 FW = (0, 1, 0)
 
@@ -32,10 +33,10 @@ class DeviceConfig:
     watchdog_ms: int = 250
     contact: dict[int, float] = field(default_factory=dict)
     initial: dict[int, float] = field(default_factory=dict)
-    hard_max: tuple[float, ...] = (2.5, 2.5, 2.5, 2.0)
-    hard_max_vel_mrad: int = 1000
-    hard_max_current_ma: int = 1021
-    max_current_ma: int = 636
+    hard_max: tuple[float, ...] = heri.HARD_MAX
+    hard_max_vel_mrad: int = heri.HARD_MAX_VEL_MRAD
+    hard_max_current_ma: int = heri.HARD_MAX_CURRENT_MA
+    max_current_ma: int = heri.MAX_CURRENT_MA
     reset_after: int | None = None
     fault_at: tuple[float, str] | None = None
     fault_persist: bool = False

@@ -27,7 +27,7 @@ from eegrasp import __version__
 from eegrasp.driver import frames as hsp
 from eegrasp.driver.frames import Event, Mode, Msg, NakError
 from eegrasp.driver.link import Link, VanishedError
-from eegrasp.driver.plan_input import MAX_CURRENT_MA, PlanInput, read_plan_bytes, validate_plan
+from eegrasp.driver.plan_input import PlanInput, read_plan_bytes, validate_plan
 from eegrasp.driver.runlog import RunLog, default_log_path
 from eegrasp.driver.stream import Stream, build_stream, plan_duration
 from eegrasp.errors import (
@@ -736,7 +736,7 @@ class Session:
                     lo,
                     hi,
                     min(m.hard_max_vel, round(DEFAULT_MAX_VEL * 1000)),
-                    min(m.hard_max_current, MAX_CURRENT_MA),
+                    min(m.hard_max_current, self.plan.max_current_ma[i]),
                 )
             )
         self.max_vel = min(r[2] for r in rows) / 1000.0

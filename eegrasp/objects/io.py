@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from eegrasp import rotations
+from eegrasp.constants import GRAVITY
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.textfile import load_yaml
@@ -27,7 +28,7 @@ MAX_BYTES = 1_000_000  # an object file is a few hundred bytes; refuse anything 
 LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 CONVENTION_ALIASES = {"zyz": "ZYZ", "rpy": "xyz"}  # zyz: intrinsic Z-Y'-Z'' (IIT); rpy: URDF
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY = GRAVITY  # m/s² (eegrasp.constants)
 TOP_KEYS = (
     "name",
     "superquadric",

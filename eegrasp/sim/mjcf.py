@@ -17,6 +17,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from eegrasp.constants import GRAVITY
 from eegrasp.sim.sqmesh import superquadric_mesh
 
 if TYPE_CHECKING:
@@ -42,7 +43,7 @@ class SimSettings:
     contact_solref: tuple[float, float] = (0.004, 1.0)  # time constant (s), damping ratio
     contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
     coupling_solref: tuple[float, float] = (0.004, 1.0)
-    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    gravity: tuple[float, float, float] = (0.0, 0.0, -GRAVITY)
     motor_bandwidth: float = 50.0  # rad/s: natural frequency of each motor with its position loop
     motor_damping_ratio: float = 1.0
     joint_armature: float = 1e-6  # coupled/passive joints: numerical regularisation only
