@@ -223,3 +223,25 @@ def test_simulation_report_shows_the_verdict_and_the_object_path(plans: dict[str
     assert r.returncode == 0, r.stderr
     page = out.read_text()
     assert "simulation: HELD" in page and '"name":"path"' in page and '"released"' in page
+
+
+def test_search_show_option_and_gallery_picture(plans: dict[str, Path], tmp_path: Path) -> None:
+    jsonl, page = tmp_path / "s.jsonl", tmp_path / "s.html"
+    r = run_cli("search", "profiles/heri_ii.yaml", "objects/object01.yaml", "--near", "5,10", "--budget", "24",
+                "--top", "2", "--perturbations", "0", "-o", str(jsonl), "--show", str(page), cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    n = len(jsonl.read_text().splitlines())
+    assert n >= 1 and page.read_text().count('"title":"#') == (n if n > 1 else 0)
+    lines = [json.dumps(json.loads(plans["ok"].read_text()), separators=(",", ":"))] * 3
+    gallery = tmp_path / "g.jsonl"
+    gallery.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "g.png"
+    r = show(str(gallery), "-o", str(out), "--size", "800x600", "--hide", "hand")
+    assert r.returncode == 0, r.stderr
+    img, cam = load_rgb(out), png_camera(out)
+    assert img.shape == (600, 800, 3) and cam["viewport"][2:] == [400 - int(400 * 0.36), 300]
+    for left, top in ((0, 0), (400, 0), (0, 300)):  # three tiles of the same plan, a fourth left empty
+        c = dict(cam, viewport=[left + cam["viewport"][0], top, *cam["viewport"][2:]])
+        u, v = project(c, np.array(json.loads(plans["ok"].read_text())["object"]["position"]))[0].astype(int)
+        assert hue_mask(img[v - 5:v + 6, u - 5:u + 6], "object").mean() > 0.5
+    assert not hue_mask(img[300:, 400:], "object").any()

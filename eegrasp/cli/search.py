@@ -11,6 +11,7 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
+from eegrasp.cli.show import check_output, draw_search
 from eegrasp.errors import InputError
 
 
@@ -98,6 +99,7 @@ def search(
     primitives: Annotated[Path | None, Opt(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")
                           ] = None,
     output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
+    show: Annotated[Path | None, Opt("--show", help="Also draw the result: OUT.html (a gallery) or OUT.png.")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
     trust_xacro: TrustXacroOpt = False,
@@ -112,13 +114,14 @@ def search(
                           "contact_method": contact_method, "contact_model": contact_model,
                           "torsion_friction": torsion_friction, "require_force_closure": False},
                primitives=primitives, output=output, srdf=srdf, packages=parse_packages(package),
-               trust_xacro=trust_xacro)
+               trust_xacro=trust_xacro, show=show)
 
 
 def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | None, top: int, seed: int,
                space: Any, noise: tuple[float, float], perturbations: int, workers: int, validate: bool,
                summary: Path | None, plan_opts: dict[str, Any], primitives: Path | None, output: Path | None,
-               srdf: Path | None, packages: dict[str, Path], trust_xacro: bool = False) -> None:
+               srdf: Path | None, packages: dict[str, Path], trust_xacro: bool = False,
+               show: Path | None = None) -> None:
     """Load, search, (validate), print: the wiring behind `eegrasp search`."""
     import hashlib
 
@@ -136,6 +139,8 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     for path, what in ((output, "-o"), (summary, "--summary")):
         if path is not None and not path.parent.is_dir():
             raise InputError.at(path, None, f"its folder does not exist ({what})", "create it or pick another path")
+    if show is not None:
+        check_output(show)
     if validate:
         _require_sim()
     hand = load_hand(profile, srdf=srdf, packages=packages, trust_xacro=trust_xacro)
@@ -163,6 +168,8 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
         sys.stdout.write(text)
     if summary is not None:
         write_atomic(summary, summary_document(result.summary, hand, spec, settings, workers))
+    if show is not None:
+        draw_search(text, hand, profile, show)
     sys.stderr.write(_closing_line(result.summary) + "\n")
 
 

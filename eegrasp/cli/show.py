@@ -54,6 +54,20 @@ def draw_plan(text: str, hand: object, profile: Path, output: Path) -> None:
     write_atomic(output, draw_plan_text(text, hand, profile, output, ShowOptions()))
 
 
+def draw_search(text: str, hand: object, profile: Path, output: Path) -> None:
+    """`search --show OUT`: the gallery of the grasps just found (nothing to draw: a warning, no file)."""
+    import sys
+
+    from eegrasp.jsonio import write_atomic
+    from eegrasp.show.run import ShowOptions, draw_search_text
+
+    data = draw_search_text(text, hand, profile, output, ShowOptions())
+    if data is None:
+        sys.stderr.write(f"eegrasp: warning: {output}: the search found no grasp to draw; not written\n")
+    else:
+        write_atomic(output, data)
+
+
 @app.command()
 def show(
     input_path: Annotated[Path, typer.Argument(metavar="INPUT", help="A hand (profile, URDF, xacro, MJCF), a plan, "

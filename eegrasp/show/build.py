@@ -118,7 +118,7 @@ def plan_text(plan: ShowPlan) -> list[str]:
     """Status, ε and its metric, primitives with η, motor references: what a plan says about itself."""
     d = plan.raw
     fc = sub(d, "force_closure")
-    lines = [f"status: {plan.status}" + (f" ({plan.reason})" if plan.reason else "")]
+    lines = [f"status: {plan.status}" + (f" ({plan.reason})" if plan.reason else ""), *search_lines(d)]
     if fc:
         lines.append(f"force closure: {fc.get('holds')}, ε = {float(fc.get('margin') or 0):.4g}")
         lines.append(f"metric: {str(fc.get('metric', '')).split(':')[0][:80]}")
@@ -149,6 +149,24 @@ def focus(surface: np.ndarray, plan: ShowPlan, hand: np.ndarray | None) -> tuple
         near = np.linalg.norm(hand - plan.position, axis=1) < 1.6 * float(np.max(plan.a))
         pts.append(hand[near])
     return bounds(pts)
+
+
+def search_lines(d: dict[str, Any]) -> list[str]:
+    """A search result's own record: rank, robust ranking figures, the MuJoCo verdict when validated."""
+    s, sim = sub(d, "search"), sub(d, "simulation")
+    out = []
+    if s:
+        rob = sub(s, "robust")
+        out.append(f"search rank {s.get('rank')}, candidate {s.get('candidate')}")
+        if rob:
+            out.append(f"robust: P(force closure) = {float(rob.get('force_closure_probability') or 0):.2f}, "
+                       f"ε q25 = {float(rob.get('epsilon_q25') or 0):.4g} over {rob.get('perturbations')} "
+                       f"perturbations")
+    if sim:
+        out.append(f"simulation: {'held' if sim.get('held') else 'NOT held'}, moved at most "
+                   f"{float(sim.get('max_displacement_m') or 0) * 1e3:.2f} mm, "
+                   f"{float(sim.get('max_rotation_deg') or 0):.2f}°")
+    return out
 
 
 def plan_scene(plan: ShowPlan, hand: Any | None, notes: tuple[str, ...] = ()) -> Scene:

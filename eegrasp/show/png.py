@@ -9,6 +9,7 @@ pixel is `Camera.project(point)`.
 from __future__ import annotations
 
 import itertools
+import json
 import os
 from typing import Any
 
@@ -191,23 +192,41 @@ def layout(width: int, height: int, text: bool) -> tuple[int, int]:
     return panel, width - panel
 
 
-def camera_json(cam: Camera, left: int) -> str:
+def camera_json(cam: Camera, left: int, top: int = 0) -> str:
     """The picture's camera (palm frame) as JSON: pinhole position, axes rows x/y/z, fovy, viewport."""
-    import json
-
     return json.dumps({"position": [round(float(v), 9) for v in cam.position],
                        "axes": [[round(float(v), 9) for v in row] for row in cam.axes], "fovy_deg": cam.fovy_deg,
-                       "viewport": [left, 0, cam.width, cam.height],
+                       "viewport": [left, top, cam.width, cam.height],  # left, top, width, height in pixels
                        "looks_along": "-z axis; x right, y up (MuJoCo camera convention)"})
 
 
-def render_png(scene: Scene, view: View, width: int, height: int, posture: str | None = None,
-               hidden: frozenset[Layer] = frozenset(), text: bool = True) -> bytes:
-    """PNG bytes of the scene (optionally without the text overlay)."""
-    import io
+GALLERY_TILES = 4  # a search result's picture: its best plans, at most this many, in a grid
 
+
+def render_gallery_png(scenes: list[Scene], view: View, width: int, height: int,
+                       hidden: frozenset[Layer] = frozenset(), text: bool = True) -> bytes:
+    """One scene's picture, or a grid of a gallery's best (2 × 2 at most; the camera stored is the first tile's)."""
     from PIL import Image
-    from PIL.PngImagePlugin import PngInfo
+
+    if len(scenes) == 1:
+        return render_png(scenes[0], view, width, height, hidden=hidden, text=text)
+    shown = scenes[:GALLERY_TILES]
+    rows = (len(shown) + 1) // 2
+    tw, th = width // 2, height // rows
+    im = Image.new("RGB", (width, height), BACKGROUND)
+    first = ""
+    for k, scene in enumerate(shown):
+        left, top = (k % 2) * tw, (k // 2) * th
+        tile, camera = picture(scene, view, tw, th, hidden=hidden, text=text, left=left, top=top)
+        im.paste(tile, (left, top))
+        first = first or camera
+    return png_bytes(im, first, f"{len(shown)} of {len(scenes)} plans, best first")
+
+
+def picture(scene: Scene, view: View, width: int, height: int, posture: str | None = None,
+            hidden: frozenset[Layer] = frozenset(), text: bool = True, left: int = 0, top: int = 0) -> tuple[Any, str]:
+    """The scene's picture (a PIL image) and its camera JSON (viewport offset by `left`, `top`)."""
+    from PIL import Image
 
     panel, view_w = layout(width, height, text)
     img, cam = render_rgb(scene, view, view_w, height, posture, hidden)
@@ -215,9 +234,25 @@ def render_png(scene: Scene, view: View, width: int, height: int, posture: str |
     im.paste(Image.fromarray(img), (panel, 0))
     if panel:
         im.paste(text_panel(scene, posture or scene.posture, panel, height), (0, 0))
+    return im, camera_json(cam, left + panel, top)
+
+
+def png_bytes(im: Any, camera: str, title: str) -> bytes:
+    """PNG bytes with the camera and a title as text chunks."""
+    import io
+
+    from PIL.PngImagePlugin import PngInfo
+
     info = PngInfo()
-    info.add_text("eegrasp:camera", camera_json(cam, panel))
-    info.add_text("Title", scene.title)
+    info.add_text("eegrasp:camera", camera)
+    info.add_text("Title", title)
     buf = io.BytesIO()
     im.save(buf, format="PNG", optimize=False, pnginfo=info)
     return buf.getvalue()
+
+
+def render_png(scene: Scene, view: View, width: int, height: int, posture: str | None = None,
+               hidden: frozenset[Layer] = frozenset(), text: bool = True) -> bytes:
+    """PNG bytes of the scene (optionally without the text panel)."""
+    im, camera = picture(scene, view, width, height, posture, hidden, text)
+    return png_bytes(im, camera, scene.title)

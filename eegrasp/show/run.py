@@ -148,9 +148,9 @@ def render(scenes: list[Scene], fmt: Format, opts: ShowOptions) -> bytes:
         from eegrasp.show.html import render_html
 
         return render_html(scenes, opts.view, hidden=opts.hidden).encode("utf-8")
-    from eegrasp.show.png import render_png
+    from eegrasp.show.png import render_gallery_png
 
-    return render_png(scenes[0], opts.view, opts.width, opts.height, hidden=opts.hidden, text=opts.text)
+    return render_gallery_png(scenes, opts.view, opts.width, opts.height, hidden=opts.hidden, text=opts.text)
 
 
 def draw_plan_text(text: str, hand: Any, profile: Path, output: Path, opts: ShowOptions) -> bytes:
@@ -158,6 +158,16 @@ def draw_plan_text(text: str, hand: Any, profile: Path, output: Path, opts: Show
     from eegrasp.show.build import plan_scene
 
     return render([plan_scene(parse_plan(profile, text), hand)], output_format(output), opts)
+
+
+def draw_search_text(text: str, hand: Any, profile: Path, output: Path, opts: ShowOptions) -> bytes | None:
+    """A search result's gallery from its JSON Lines and the hand it searched with (`search --show`);
+    None when the search printed no grasp."""
+    from eegrasp.show.build import plan_scene
+
+    plans = parse_search(profile, text.encode("utf-8")) if text.strip() else []
+    scenes = [_ranked(plan_scene(p, hand), k + 1, len(plans)) for k, p in enumerate(plans)]
+    return render(scenes, output_format(output), opts) if scenes else None
 
 
 def show(path: Path, output: Path, opts: ShowOptions) -> bytes:
