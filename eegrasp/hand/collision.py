@@ -19,13 +19,16 @@ Model, per tip link:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from eegrasp.vec import vec3
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Shape
 
 CONVEX_VOLUME_RATIO = 0.99  # a mesh whose volume is ≥ 99 % of its hull's is treated as convex
 
@@ -181,7 +184,7 @@ class TipCollider:
     transforms in that order (e.g. `hand.fk(q)[:, link_ids]`).
     """
 
-    def __init__(self, links: Sequence[str], collision: dict[str, Sequence[Any]]) -> None:
+    def __init__(self, links: Sequence[str], collision: Mapping[str, Sequence[Shape]]) -> None:
         self.links = tuple(links)
         self.solids: list[list[_Solid]] = []
         centres, radii = [], []

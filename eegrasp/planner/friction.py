@@ -8,10 +8,13 @@ object. When the object file states its μ, every finger uses it for that object
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 
-def with_object_friction(hand: Any, friction: float | None) -> Any:
+def with_object_friction(hand: Hand, friction: float | None) -> Hand:
     """The hand with every finger's μ set to the object's (the hand itself when the object gives none)."""
     if friction is None:
         return hand

@@ -8,9 +8,12 @@ already returns J·T = ∂p/∂q_a, so τ_a = Σ_i (J_i T)ᵀ f_i.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Finger, Hand
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,7 @@ def motor_targets(
     return MotorTargets(tau_a + 0.0, delta + 0.0, final + 0.0, clipped)
 
 
-def contact_jacobians(hand: Any, poses: np.ndarray, fingers: list[Any]) -> tuple[np.ndarray, np.ndarray]:
+def contact_jacobians(hand: Hand, poses: np.ndarray, fingers: list[Finger]) -> tuple[np.ndarray, np.ndarray]:
     """Planning points (n, 3) and geometric Jacobians J (n, 3, nj) of several fingers from ONE set of
     link poses (n_links, 4, 4): column j is z_j × (p − o_j) for a revolute joint, z_j for a prismatic
     one (z_j, o_j: the joint's axis and origin in the child link's frame), zero off the finger's path."""
@@ -75,7 +78,7 @@ def contact_jacobians(hand: Any, poses: np.ndarray, fingers: list[Any]) -> tuple
     return pts, J
 
 
-def point_jacobians(hand: Any, poses: np.ndarray, links: list[str], local_points: np.ndarray) -> tuple[
+def point_jacobians(hand: Hand, poses: np.ndarray, links: list[str], local_points: np.ndarray) -> tuple[
         np.ndarray, np.ndarray]:
     """Points (n, 3) and geometric Jacobians J (n, 3, nj) of points fixed in `links` (the touching
     points of the pad model, in each link's frame), from ONE set of link poses (n_links, 4, 4)."""

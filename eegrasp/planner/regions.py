@@ -22,11 +22,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from eegrasp.planner.workspace import Workspace, open_configuration, planning_points
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 DistanceFn = Callable[[np.ndarray], np.ndarray]
 SURFACE_TOL = 1e-6  # m: "on the surface" includes points up to 1 µm outside
@@ -106,7 +109,7 @@ class _Bracket:
         return self.a - self.da * (self.b - self.a) / (self.db - self.da)
 
 
-def _evaluate(hand: Any, brackets: list[_Bracket], values: np.ndarray, distance: DistanceFn) -> tuple[
+def _evaluate(hand: Hand, brackets: list[_Bracket], values: np.ndarray, distance: DistanceFn) -> tuple[
         np.ndarray, np.ndarray]:
     """d and points at `values` (len(brackets), K) with ONE FK batch: brackets share a configuration
     row when their actuators differ (a planning point depends on its own finger's actuators only)."""
@@ -153,7 +156,7 @@ STEPS = np.array([-1e-2, -1e-3, -1e-4, 0.0, 1e-4, 1e-3, 1e-2])  # probe offsets 
 
 
 def refine_crossings(
-    hand: Any, brackets: list[_Bracket], distance: DistanceFn, d_tol: float = 1e-12, max_iter: int = 12,
+    hand: Hand, brackets: list[_Bracket], distance: DistanceFn, d_tol: float = 1e-12, max_iter: int = 12,
 ) -> list[tuple[float, np.ndarray, float]]:
     """Refine every bracket to |d| ≤ d_tol by bracketed secant steps, all fingers in one FK batch per step.
 
@@ -222,7 +225,7 @@ def _sweep_region(
                   (qv - start) / span, sampled, "")
 
 
-def _path_regions(hand: Any, ws: Workspace, distance: DistanceFn, gap: float, tol: float) -> Region:
+def _path_regions(hand: Hand, ws: Workspace, distance: DistanceFn, gap: float, tol: float) -> Region:
     """Region of a multi-actuator finger: surface samples reachable on a straight path from open."""
     d = np.asarray(distance(ws.points), dtype=float)
     labels = classify(d, gap, tol)
@@ -245,7 +248,7 @@ def _path_regions(hand: Any, ws: Workspace, distance: DistanceFn, gap: float, to
 
 
 def contact_regions(
-    hand: Any, workspaces: tuple[Workspace, ...], distance: DistanceFn, gap: float, tol: float = SURFACE_TOL
+    hand: Hand, workspaces: tuple[Workspace, ...], distance: DistanceFn, gap: float, tol: float = SURFACE_TOL
 ) -> tuple[Region, ...]:
     """ℛ (eq. 12): one region per workspace, in the hand's finger order."""
     fingers = {f.name: f for f in hand.fingers}
@@ -314,7 +317,7 @@ def _shape_points(shape: Any) -> np.ndarray:
 _LINK_POINTS: dict[int, tuple[Any, tuple[str, ...], np.ndarray, np.ndarray]] = {}
 
 
-def _link_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+def _link_points(hand: Hand) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """Every link's collision sample points in its own frame, stacked once per hand (cached)."""
     hit = _LINK_POINTS.get(id(hand))
     if hit is not None and hit[0] is hand:
@@ -340,13 +343,13 @@ def _link_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     return entry[1], entry[2], entry[3]
 
 
-def link_sample_points(hand: Any) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+def link_sample_points(hand: Hand) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """(link names, (P, 3) collision sample points in their link's frame, (P,) owner index), cached per hand."""
     return _link_points(hand)
 
 
 def penetrating_links(
-    hand: Any, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str],
+    hand: Hand, qa: np.ndarray, distance: DistanceFn, gap: float, exclude: set[str],
     poses: np.ndarray | None = None,
 ) -> list[tuple[str, float]]:
     """Links (not in `exclude`) whose collision geometry is deeper than `gap` inside the object.
@@ -367,7 +370,7 @@ def penetrating_links(
     return sorted(out, key=lambda t: hand.link_index[t[0]])
 
 
-def shared_actuator_stops(hand: Any, regions: tuple[Region, ...], tol: float = 1e-6) -> tuple[Region, ...]:
+def shared_actuator_stops(hand: Hand, regions: tuple[Region, ...], tol: float = 1e-6) -> tuple[Region, ...]:
     """Fingers sharing one actuator stop together: only those touching at the earliest stroke keep contact.
 
     A parallel gripper's two jaws close on one motor; the motor stops when the first jaw touches, so a

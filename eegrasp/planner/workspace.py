@@ -14,9 +14,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Finger, Hand
 
 
 @dataclass(frozen=True)
@@ -29,7 +32,7 @@ class Workspace:
     points: np.ndarray  # (n, 3) planning points
 
 
-def open_configuration(hand: Any) -> np.ndarray:
+def open_configuration(hand: Hand) -> np.ndarray:
     """The fully open hand: each actuator at 0 clamped into its limits."""
     return np.clip(0.0, np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float))
 
@@ -40,7 +43,7 @@ def open_end(lower: float, upper: float) -> tuple[float, float]:
     return (lower, upper) if abs(rest - lower) <= abs(upper - rest) else (upper, lower)
 
 
-def finger_samples(hand: Any, actuator_ids: tuple[int, ...], n: int, seed: int) -> np.ndarray:
+def finger_samples(hand: Hand, actuator_ids: tuple[int, ...], n: int, seed: int) -> np.ndarray:
     """`n` actuator configurations (n, na) for a finger moving `actuator_ids`, the rest open."""
     q0 = open_configuration(hand)
     qa = np.repeat(q0[None, :], n, axis=0)
@@ -68,7 +71,7 @@ def transform_points(points: np.ndarray, pose: np.ndarray | None) -> np.ndarray:
     return points @ pose[:3, :3].T + pose[:3, 3]
 
 
-def planning_points(hand: Any, qa: np.ndarray, fingers: list[Any]) -> np.ndarray:
+def planning_points(hand: Hand, qa: np.ndarray, fingers: list[Finger]) -> np.ndarray:
     """Planning points (len(fingers), N, 3) of several fingers from ONE batched FK call."""
     poses = np.asarray(hand.fk(np.asarray(qa, dtype=float)), dtype=float)
     out = np.empty((len(fingers), poses.shape[0], 3))
@@ -78,9 +81,9 @@ def planning_points(hand: Any, qa: np.ndarray, fingers: list[Any]) -> np.ndarray
     return out
 
 
-def disjoint_groups(fingers: list[Any]) -> list[list[Any]]:
+def disjoint_groups(fingers: list[Finger]) -> list[list[Finger]]:
     """Greedy groups of fingers whose actuator sets are pairwise disjoint (or identical)."""
-    groups: list[tuple[set[int], list[Any]]] = []
+    groups: list[tuple[set[int], list[Finger]]] = []
     for f in fingers:
         ids = set(int(i) for i in f.actuator_ids)
         for used, members in groups:
@@ -94,7 +97,7 @@ def disjoint_groups(fingers: list[Any]) -> list[list[Any]]:
 
 
 def fingertip_workspaces(
-    hand: Any, n: int, seed: int = 0, palm_pose: np.ndarray | None = None
+    hand: Hand, n: int, seed: int = 0, palm_pose: np.ndarray | None = None
 ) -> tuple[Workspace, ...]:
     """Ψ = {Ψ_1 … Ψ_nf} (eqs. 10, 11): one workspace per finger that some actuator moves.
 

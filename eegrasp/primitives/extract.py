@@ -13,7 +13,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +21,9 @@ from eegrasp.errors import InputError
 from eegrasp.primitives.model import Primitive, PrimitiveSet, State, make_primitive, sort_key
 from eegrasp.primitives.rules import TipMap, kinematic_primitives, tip_map
 from eegrasp.primitives.sampling import grid, stage_rng, uniform, widened_limits
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 KEEP = 3  # states kept per pinch (ROSEE)
 Progress = Callable[[str, int, int], None]
@@ -93,7 +96,7 @@ def _select(cands: list[_Cand], descending: bool, keep: int = KEEP) -> list[_Can
 class ExtractContext:
     """Shared per-run data: hand, tip map, colliders, limits, timings."""
 
-    def __init__(self, hand: Any, settings: ExtractSettings, progress: Progress | None) -> None:
+    def __init__(self, hand: Hand, settings: ExtractSettings, progress: Progress | None) -> None:
         from eegrasp.hand.collision import TipCollider
 
         self.hand = hand
@@ -148,7 +151,7 @@ class ExtractContext:
 class TipFK:
     """Batched forward kinematics of a few links only: the joints on their root paths, in order."""
 
-    def __init__(self, hand: Any, links: Sequence[str]) -> None:
+    def __init__(self, hand: Hand, links: Sequence[str]) -> None:
         self.links = tuple(links)
         plan = sorted({i for ln in self.links for i in hand.path_joints(ln)})
         self.steps = [(i, hand.joints[i]) for i in plan]
@@ -185,7 +188,7 @@ class _WholeFinger:
 
     CHUNK = 64
 
-    def __init__(self, hand: Any, ctx: ExtractContext) -> None:
+    def __init__(self, hand: Hand, ctx: ExtractContext) -> None:
         from eegrasp.hand.collision import TipCollider
 
         self.hand = hand
@@ -501,10 +504,10 @@ def possible_types(n_fingers: int, collision: bool) -> list[str]:
     return out
 
 
-def validate_hand(hand: Any, s: ExtractSettings) -> bool:
+def validate_hand(hand: Hand, s: ExtractSettings) -> bool:
     """Check settings and hand before any work (exit 2); returns whether pinches will be searched."""
     s.validate()
-    src = getattr(hand, "source", None) or getattr(hand, "name", "<hand>")
+    src = hand.source or hand.name
     if not hand.fingers:
         raise InputError.at(src, "fingers", "the hand has no fingers",
                             "define SRDF groups (chains ending on a link with <collision>) for the fingers")
@@ -517,7 +520,7 @@ def validate_hand(hand: Any, s: ExtractSettings) -> bool:
     return collision
 
 
-def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
+def extract_primitives(hand: Hand, settings: ExtractSettings | None = None,
                        progress: Progress | None = None) -> PrimitiveSet:
     """Find every primitive of `hand` (rules + seeded collision sampling); see docs/extract.md."""
     s = settings or ExtractSettings()
@@ -561,7 +564,7 @@ def extract_primitives(hand: Any, settings: ExtractSettings | None = None,
                         warnings=tuple(warnings), stats=stats)
 
 
-def run_meta(hand: Any, s: ExtractSettings, collision: bool) -> dict[str, Any]:
+def run_meta(hand: Hand, s: ExtractSettings, collision: bool) -> dict[str, Any]:
     """Deterministic run record: version, input hashes, seed, sample counts, modes."""
     import hashlib
     from pathlib import Path
@@ -569,7 +572,7 @@ def run_meta(hand: Any, s: ExtractSettings, collision: bool) -> dict[str, Any]:
     from eegrasp import __version__
 
     inputs: dict[str, str] = {}
-    for p in getattr(hand, "sources", ()) or ():
+    for p in hand.sources:
         path = Path(p)
         if path.is_file():
             inputs[path.name] = "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()

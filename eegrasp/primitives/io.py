@@ -12,7 +12,7 @@ import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +28,9 @@ from eegrasp.primitives.model import (
     sort_key,
     type_number,
 )
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 FORMAT = "eegrasp-primitives/1"
 
@@ -83,7 +86,7 @@ def _err(src: str, place: str, problem: str, fix: str = "regenerate it with eegr
     return InputError.at(src, place, problem, fix)
 
 
-def from_document(doc: Any, hand: Any, src: str = "<json>") -> PrimitiveSet:
+def from_document(doc: Any, hand: Hand, src: str = "<json>") -> PrimitiveSet:
     """Validate a primitives JSON document against `hand` and rebuild it in hand actuator order."""
     if not isinstance(doc, Mapping) or doc.get("format") != FORMAT:
         raise _err(src, "format", f"not an {FORMAT} document")
@@ -163,7 +166,7 @@ def from_document(doc: Any, hand: Any, src: str = "<json>") -> PrimitiveSet:
                         empty_types=tuple(empty) if isinstance(empty, list) else ())
 
 
-def load_primitives(path: str | os.PathLike[str], hand: Any) -> PrimitiveSet:
+def load_primitives(path: str | os.PathLike[str], hand: Hand) -> PrimitiveSet:
     """Read primitives for `hand` from our JSON file or a ROSEE folder (validated, hand order)."""
     from eegrasp.hand.files import read_text
     from eegrasp.primitives.rosee import read_rosee_dir

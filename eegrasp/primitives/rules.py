@@ -8,11 +8,14 @@ single-state primitives those define.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from eegrasp.primitives.model import Primitive, State, make_primitive
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 
 @dataclass(frozen=True)
@@ -44,7 +47,7 @@ class TipMap:
         return tuple(a for a in self.actuators if self.moved[a] == {tip} and a not in self.continuous)
 
 
-def tip_map(hand: Any) -> TipMap:
+def tip_map(hand: Hand) -> TipMap:
     """Compute moved(J) for every actuator: tips under J's child and under its mimic cousins' children."""
     h = hand
     tips = tuple(f.tip for f in h.fingers)
@@ -74,7 +77,7 @@ def tip_map(hand: Any) -> TipMap:
     )
 
 
-def bounds(hand: Any) -> tuple[np.ndarray, np.ndarray]:
+def bounds(hand: Hand) -> tuple[np.ndarray, np.ndarray]:
     """(bigger, smaller) per actuator: bigger = the bound of larger magnitude, a tie gives lower."""
     lo = np.asarray(hand.actuator_lower, dtype=float)
     hi = np.asarray(hand.actuator_upper, dtype=float)
@@ -90,7 +93,7 @@ def _state(rest: np.ndarray, idx: dict[str, int], values: dict[str, float], labe
     return State(q, label=label)
 
 
-def kinematic_primitives(hand: Any, tm: TipMap | None = None) -> tuple[list[Primitive], list[str]]:
+def kinematic_primitives(hand: Hand, tm: TipMap | None = None) -> tuple[list[Primitive], list[str]]:
     """Trig, TipFlex, FingFlex and every SingleJointMultipleTips_N of a hand, plus warnings."""
     h = hand
     tm = tm or tip_map(h)

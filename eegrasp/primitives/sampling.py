@@ -7,9 +7,12 @@ sample count leaves the other stages' samples unchanged.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
 
 STAGES = {"tight": 1, "loose_widened": 2, "loose_distance": 3, "multi": 4}
 
@@ -44,7 +47,7 @@ def grid(
     return out
 
 
-def widened_limits(hand: Any, actuators: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+def widened_limits(hand: Hand, actuators: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     """Copy of the actuator limits with `actuators` widened: revolute → [−π, π] (or wider if already wider); prismatic →
     [lower − range, upper + range] (primitives.md §2 PinchLoose (b), §5)."""
     lo = np.array(hand.actuator_lower, dtype=float)
