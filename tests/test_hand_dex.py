@@ -96,6 +96,9 @@ def test_init_profile_round_trip(tmp_path: Path) -> None:
     plain = json.loads(r2.stdout)
     assert [a["stiffness"] for a in s["actuators"]] == pytest.approx([a["stiffness"] for a in plain["actuators"]],
                                                                       rel=1e-5)
+    r = run_cli("plan", str(prof), str(OBJECTS / "sphere_allegro.yaml"), cwd=REPO)
+    assert r.returncode == 0 and json.loads(r.stdout)["status"] == "ok", r.stderr
+    assert "estimated" not in r.stderr and "inferred" not in r.stderr
     # the output is checked first: an existing file is kept unless --force
     before = prof.read_text()
     r = run_cli("init", str(ALLEGRO), "-o", str(prof))

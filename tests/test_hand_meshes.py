@@ -105,3 +105,15 @@ def test_glb_collision_mesh(tmp_path: Path) -> None:
     s = hand.collision["a"][0]
     assert s.vertices is not None and np.all(np.isfinite(s.vertices))
     assert 0.005 < float(np.ptp(s.vertices, axis=0).max()) < 0.1  # a fingertip, in metres
+
+
+def test_mjcf_without_mujoco_gives_the_install_hint(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """mujoco is in the `sim` extra: without it an MJCF hand is refused with the install hint, exit 2."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # `import mujoco` raises ImportError
+    p = tmp_path / "hand.xml"
+    p.write_text('<mujoco model="m"><worldbody><body name="palm"/></worldbody></mujoco>')
+    with pytest.raises(InputError) as exc:
+        load_hand(p)
+    assert "pip install 'eegrasp[sim]'" in exc.value.message

@@ -19,7 +19,7 @@ import numpy as np
 from eegrasp.errors import InputError
 from eegrasp.hand.expr import Expression, ExpressionError
 from eegrasp.hand.files import resolve_uri
-from eegrasp.hand.geometry import capsule_shape, ellipsoid_shape, mesh_shape, primitive_shape
+from eegrasp.hand.geometry import capsule_shape, ellipsoid_shape, inline_mesh_shape, mesh_shape, primitive_shape
 from eegrasp.hand.model import JOINT_TYPES, Finger, Hand, HandData, Joint, Mimic, Shape, make_transform
 
 
@@ -35,6 +35,8 @@ class RawShape:
     size: tuple[float, ...] = ()
     uri: str | None = None
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    vertices: np.ndarray | None = None  # kind "trimesh": a mesh given inline (MJCF compiled meshes)
+    faces: np.ndarray | None = None
 
 
 @dataclass
@@ -316,6 +318,9 @@ def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, 
                     shapes.append(Shape(kind="mesh", origin=origin, source=str(path), scale=s.scale))
             elif s.kind in ("box", "cylinder", "sphere"):
                 shapes.append(primitive_shape(s.kind, origin, s.size, raw.file, s.place))
+            elif s.kind == "trimesh":
+                assert s.vertices is not None and s.faces is not None
+                shapes.append(inline_mesh_shape(origin, s.vertices, s.faces, raw.file, s.place))
             elif s.kind == "capsule":
                 shapes.append(capsule_shape(origin, s.size[0], s.size[1], raw.file, s.place))
             elif s.kind == "ellipsoid":

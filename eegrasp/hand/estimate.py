@@ -9,7 +9,8 @@ The planner needs a stiffness per actuator and a friction per finger; a maker's 
 - stiffness: the MJCF position actuator's `kp` when given; else the torque limit reached at half the
   joint range of position error (HERI II's real servo: 3.3 N·m at 1.67 rad of ~3.3); with no effort,
   1 N·m (10 N for prismatic actuators) at half the range;
-- friction: the MJCF tip geoms' sliding friction when given, else 0.5 (rubber or plastic pads).
+- friction: the MJCF tip geoms' sliding friction when given (exactly 1, MuJoCo's default, counts as
+  not given), else 0.5 (rubber or plastic pads).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 from eegrasp.hand.model import Hand, HandData
 
 DEFAULT_FRICTION = 0.5
+MUJOCO_DEFAULT_MU = 1.0  # a geom friction of exactly MuJoCo's default is read as "not stated"
 DEFAULT_TORQUE = {"revolute": 1.0, "continuous": 1.0, "prismatic": 10.0}
 
 
@@ -54,7 +56,8 @@ class Estimates:
 
 
 def estimate(hand: Hand, sources: dict[str, ActuatorSource] | None = None,
-             friction: dict[str, float] | None = None, friction_source: str = "MJCF geom friction") -> Estimates:
+             friction: dict[str, float] | None = None, friction_source: str = "MJCF geom friction",
+             file_kind: str = "URDF") -> Estimates:
     """Estimate stiffness, torque limits and friction for `hand` from its joints and file sources."""
     sources = sources or {}
     lo, hi = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
@@ -69,7 +72,8 @@ def estimate(hand: Hand, sources: dict[str, ActuatorSource] | None = None,
     from_mjcf = any(s.force_limit for s in sources.values())
     if all(v is not None for v in limits):
         tl: np.ndarray | None = np.array(limits, dtype=float)
-        t_src = "= " + ("the MJCF actuator forcerange" if from_mjcf else "the URDF <limit effort>")
+        t_src = "= " + ("the MJCF actuator forcerange" if from_mjcf else (
+            "the MJCF joint actuatorfrcrange" if file_kind == "MJCF" else "the URDF <limit effort>"))
     else:
         tl = None
         t_src = "none (the file states no effort for some actuators: bounded by the motor headroom)"
@@ -91,7 +95,7 @@ def estimate(hand: Hand, sources: dict[str, ActuatorSource] | None = None,
     fr: dict[str, float] = {}
     fsrc: dict[str, str] = {}
     for f in hand.fingers:
-        if friction and f.name in friction and friction[f.name] > 0:
+        if friction and f.name in friction and friction[f.name] > 0 and friction[f.name] != MUJOCO_DEFAULT_MU:
             fr[f.name], fsrc[f.name] = float(friction[f.name]), friction_source
         else:
             fr[f.name], fsrc[f.name] = DEFAULT_FRICTION, "default for rubber or plastic pads"

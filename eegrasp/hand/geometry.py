@@ -142,6 +142,15 @@ def mesh_shape(
                  scale=vec3(scale))
 
 
+def inline_mesh_shape(origin: np.ndarray, vertices: np.ndarray, faces: np.ndarray, file: object,
+                      place: str) -> Shape:
+    """A mesh Shape from arrays (an MJCF's compiled mesh), after checking them."""
+    v, f = np.asarray(vertices, dtype=float).reshape(-1, 3), np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(f) == 0 or not np.all(np.isfinite(v)) or f.min(initial=0) < 0 or f.max(initial=0) >= len(v):
+        raise InputError.at(file, place, "mesh has no valid triangles or non-finite vertices", "repair the mesh")
+    return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source=place)
+
+
 def primitive_shape(kind: str, origin: np.ndarray, size: tuple[float, ...], file: object, place: str) -> Shape:
     """A box/cylinder/sphere Shape after checking its dimensions are finite and positive."""
     if not size or any(not np.isfinite(s) or s <= 0 for s in size):

@@ -228,4 +228,5 @@ def tip_offset(hand: Hand, tip: str, min_reach: float = 0.01) -> np.ndarray:
     if n <= min_reach:
         return np.zeros(3)
     d = c / n
-    return d * float(np.max(allp @ d))
+    off = d * float(np.max(allp @ d))
+    return np.where(np.abs(off) < 1e-12, 0.0, off)

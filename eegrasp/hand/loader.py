@@ -45,6 +45,8 @@ def file_kind(path: Path) -> str:
         return "xacro"
     if suffix == ".urdf":
         return "urdf"
+    if suffix in (".xml", ".mjcf"):
+        return "mjcf" if "<mujoco" in read_text(path, "hand file")[:65536] else "urdf"
     head = read_text(path, "hand file")[:4096].lstrip()
     if head.startswith("<"):
         return "xacro" if "xmlns:xacro" in head and "<xacro:" in read_text(path) else "urdf"
@@ -125,6 +127,8 @@ def load_hand_detail(
         raise InputError.at(srdf_path, None, "SRDF file not found", "check the --srdf path")
     if kind == "yaml":
         return _load_profile(path, srdf_path, packages, collision, xacro_args, trust_xacro)
+    if kind == "mjcf":
+        return _load_mjcf(path, srdf_path, collision)
     if kind == "xacro":
         from eegrasp.hand.xacro_io import expand_xacro
 
@@ -142,6 +146,24 @@ def load_hand_detail(
     return _finish_inferred(hand, inferred, True)
 
 
+def _load_mjcf(path: Path, srdf_path: Path | None, collision: bool) -> Loaded:
+    """An MJCF hand: fingers from an SRDF if given, else inferred; data from its actuators and geoms."""
+    from eegrasp.hand.mjcf_reader import mjcf_to_raw
+
+    read = mjcf_to_raw(path)
+    spec = HandSpec(fingers=[], fingers_file=None, source=str(path))
+    spec = _with_srdf(read.raw, srdf_path, spec, "end_effector", path)
+    inferred = _infer_into(read.raw, spec) if srdf_path is None else None
+    hand = assemble(read.raw, spec, load_collision=collision)
+    friction = {f.name: read.friction[f.tip] for f in hand.fingers if f.tip in read.friction}
+    if inferred is None:
+        from eegrasp.hand.estimate import estimate, with_estimates
+
+        est = estimate(hand, read.actuators, friction, file_kind="MJCF")
+        return Loaded(with_estimates(hand, est), None, est)
+    return _finish_inferred(hand, inferred, True, read.actuators, friction, "MJCF")
+
+
 def _infer_into(raw: RawModel, spec: HandSpec) -> InferredFingers | None:
     """Infer the fingers into `spec` when there is no SRDF and the profile declares none."""
     if spec.fingers:
@@ -156,7 +178,7 @@ def _infer_into(raw: RawModel, spec: HandSpec) -> InferredFingers | None:
 
 def _finish_inferred(hand: Hand, inferred: InferredFingers, estimate_data: bool,
                      sources: dict[str, ActuatorSource] | None = None,
-                     friction: dict[str, float] | None = None) -> Loaded:
+                     friction: dict[str, float] | None = None, fmt: str = "URDF") -> Loaded:
     """Choose the opposing finger (unless declared), warn that fingers were inferred, estimate data."""
     import numpy as np
 
@@ -184,11 +206,34 @@ def _finish_inferred(hand: Hand, inferred: InferredFingers, estimate_data: bool,
     if estimate_data:
         from eegrasp.hand.estimate import estimate, with_estimates
 
-        est = estimate(hand, sources, friction)
+        est = estimate(hand, sources, friction, file_kind=fmt)
         hand = with_estimates(hand, est)
         warnings.append("hand data estimated (no profile states it): " + est.summary()
                         + "; `eegrasp init` writes them into an editable profile")
     return Loaded(replace(hand, warnings=tuple(warnings)), inferred, est)
+
+
+def _referenced_raw(kin: Any, path: Path, pk: dict[str, Path], xacro_args: dict[str, str] | None,
+                    trust_xacro: bool) -> tuple[RawModel, Path]:
+    """The URDF, xacro or MJCF file a profile references, read as a `RawModel`."""
+    key = "urdf" if kin.urdf else ("xacro" if kin.xacro else "mjcf")
+    ref = path.parent / str(getattr(kin, key))
+    if not ref.is_file():
+        raise InputError.at(path, "kinematics." + key, f"referenced file {ref} not found",
+                            "give a path relative to the profile")
+    if kin.mjcf:
+        from eegrasp.hand.mjcf_reader import mjcf_to_raw
+
+        return mjcf_to_raw(ref).raw, ref
+    if kin.xacro:
+        from eegrasp.hand.xacro_io import expand_xacro
+
+        args = dict(kin.xacro_args)
+        args.update(xacro_args or {})
+        text = expand_xacro(ref, pk, args, trust=trust_xacro)
+    else:
+        text = read_text(ref, "URDF")
+    return _urdf_raw(text, ref, pk), ref
 
 
 def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path], collision: bool,
@@ -208,19 +253,7 @@ def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path],
         if srdf_file is not None:
             spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)
     else:
-        ref = path.parent / str(kin.urdf or kin.xacro)
-        if not ref.is_file():
-            raise InputError.at(path, "kinematics." + ("urdf" if kin.urdf else "xacro"),
-                                f"referenced file {ref} not found", "give a path relative to the profile")
-        if kin.xacro:
-            from eegrasp.hand.xacro_io import expand_xacro
-
-            args = dict(kin.xacro_args)
-            args.update(xacro_args or {})
-            text = expand_xacro(ref, pk, args, trust=trust_xacro)
-        else:
-            text = read_text(ref, "URDF")
-        raw = _urdf_raw(text, ref, pk)
+        raw, ref = _referenced_raw(kin, path, pk, xacro_args, trust_xacro)
         raw.name = prof.name
         raw.sources.insert(0, str(path))
         for pj in kin.passive_joints:
@@ -228,7 +261,7 @@ def _load_profile(path: Path, srdf_path: Path | None, packages: dict[str, Path],
                 if j.name == pj:
                     j.passive = True
         _apply_couplings(raw, kin.couplings, path)
-        srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else _find_srdf(ref))
+        srdf_file = srdf_path or (path.parent / kin.srdf if kin.srdf else (None if kin.mjcf else _find_srdf(ref)))
         if srdf_file is not None and not Path(srdf_file).is_file():
             raise InputError.at(path, "kinematics.srdf", f"SRDF {srdf_file} not found", "fix the path")
         spec = _with_srdf(raw, srdf_file, spec, prof.options.finger_groups, path)

@@ -131,6 +131,7 @@ class KinematicsM(_Strict):
     joints: list[JointM] | None = None
     urdf: str | None = None
     xacro: str | None = None
+    mjcf: str | None = None
     srdf: str | None = None
     packages: dict[str, str] = {}
     xacro_args: dict[str, str] = {}
@@ -140,13 +141,13 @@ class KinematicsM(_Strict):
     @model_validator(mode="after")
     def _one_source(self) -> KinematicsM:
         inline = self.links is not None or self.joints is not None
-        refs = [k for k in ("urdf", "xacro") if getattr(self, k) is not None]
+        refs = [k for k in ("urdf", "xacro", "mjcf") if getattr(self, k) is not None]
         if inline and refs:
-            raise ValueError("give either links/joints or a urdf/xacro reference, not both")
+            raise ValueError("give either links/joints or a urdf/xacro/mjcf reference, not both")
         if len(refs) > 1:
-            raise ValueError("give only one of urdf, xacro")
+            raise ValueError("give only one of urdf, xacro, mjcf")
         if not inline and not refs:
-            raise ValueError("give links and joints, or urdf: / xacro: with a path")
+            raise ValueError("give links and joints, or urdf: / xacro: / mjcf: with a path")
         if inline and (self.links is None or self.joints is None):
             raise ValueError("a self-contained profile needs both links and joints")
         if inline and self.couplings:
