@@ -129,7 +129,7 @@ def _box_corners(half: Sequence[float]) -> np.ndarray:
     return np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
 
 
-def make_solid(shape: Any) -> _Solid:
+def make_solid(shape: Shape) -> _Solid:
     """Turn a hand `Shape` (kind box|cylinder|sphere|mesh) into a reusable coal solid."""
     coal = _coal()
     origin = np.asarray(shape.origin, dtype=float)
@@ -144,6 +144,8 @@ def make_solid(shape: Any) -> _Solid:
         r = float(shape.size[0])
         geom, bvh, pts = coal.Sphere(r), None, _box_corners((r, r, r)) / math.sqrt(3.0)
     elif kind == "mesh":
+        if shape.vertices is None or shape.faces is None:
+            raise ValueError(f"mesh {shape.source!r} has no vertices: load the hand with its collision meshes")
         geom, bvh, pts = _mesh_solid(shape.vertices, shape.faces)
     else:
         raise ValueError(f"unknown collision shape kind {kind!r}")

@@ -29,7 +29,7 @@ import numpy as np
 from eegrasp.planner.workspace import Workspace, open_configuration, planning_points
 
 if TYPE_CHECKING:
-    from eegrasp.hand.model import Hand
+    from eegrasp.hand.model import Finger, Hand, Shape
 
 DistanceFn = Callable[[np.ndarray], np.ndarray]
 SURFACE_TOL = 1e-6  # m: "on the surface" includes points up to 1 µm outside
@@ -80,7 +80,7 @@ class Region:
 class _Bracket:
     """A sign change of d between two actuator values of one 1-actuator finger, being refined."""
 
-    finger: Any
+    finger: Finger
     aid: int
     a: float
     b: float
@@ -181,7 +181,7 @@ def refine_crossings(
     return [(br.x, br.point, br.dx) for br in brackets]
 
 
-def _sweep_brackets(finger: Any, ws: Workspace, d: np.ndarray) -> list[_Bracket]:
+def _sweep_brackets(finger: Finger, ws: Workspace, d: np.ndarray) -> list[_Bracket]:
     """Every sign change of d along a 1-actuator sweep, as brackets on the actuator value."""
     (aid,) = ws.actuator_ids
     pos = d > 0.0
@@ -293,7 +293,7 @@ def validity_reason(regions: tuple[Region, ...], opposing: str) -> str | None:
     return None
 
 
-def _shape_points(shape: Any) -> np.ndarray:
+def _shape_points(shape: Shape) -> np.ndarray:
     """Points on a collision shape in its own frame: corners/rims/poles or (subsampled) vertices."""
     kind = shape.kind
     if kind == "box":
