@@ -153,3 +153,18 @@ def test_mjcf_refusals(tmp_path: Path) -> None:
     big.write_text("<mujoco>" + "<!--" + "x" * (17 * 2**20) + "--></mujoco>")
     r = run_cli("check", str(big))
     assert r.returncode == 2 and "too large" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_init_on_an_mjcf_hand(tmp_path: Path) -> None:
+    """`eegrasp init` on an MJCF writes `kinematics.mjcf`; the profile loads with nothing left to infer."""
+    xml = tmp_path / "tri.xml"
+    assert run_cli("model", str(PROFILES / "tri_dex.yaml"), "--mjcf", str(xml)).returncode == 0
+    prof = tmp_path / "tri.yaml"
+    r = run_cli("init", str(xml), "-o", str(prof))
+    assert r.returncode == 0, r.stderr
+    text = prof.read_text()
+    assert 'mjcf: "tri.xml"' in text and "stiffness from the file: the MJCF position actuator kp" in text
+    h = load_hand(prof)
+    assert h.warnings == () and h.notes == () and h.opposing_finger == "thumb"
+    assert h.data.stiffness is not None and np.allclose(h.data.stiffness, 0.8)
+    assert all(f.friction == pytest.approx(0.6) for f in h.fingers)  # the MJCF geoms' friction
