@@ -29,14 +29,15 @@ def show(*args: str, cwd: Path = REPO):
 
 def test_plan_png_contacts_and_object_where_the_camera_projects_them(plans: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "grasp.png"
-    r = show(str(plans["ok"]), "-o", str(out), "--size", "640x480", "--view", "iso", "--hide", "hand,cones,forces")
+    r = show(str(plans["ok"]), "-o", str(out), "--size", "640x480", "--view", "iso", "--hide", "hand,cones,forces",
+             "--no-text")  # no text panel, no 2D contact rings: only the 3D render is checked
     assert r.returncode == 0, r.stderr
     img = load_rgb(out)
     assert img.shape == (480, 640, 3)
     cam = png_camera(out)
     plan = json.loads(plans["ok"].read_text())
     left = cam["viewport"][0]
-    assert left > 0 and (img[:, left:] != 255).any(axis=2).mean() > 0.02  # text panel, then a non-blank view
+    assert left == 0 and (img != 255).any(axis=2).mean() > 0.02  # a non-blank view
     centre = project(cam, np.array(plan["object"]["position"]))[0].round().astype(int)
     col, row = centre
     assert hue_mask(img[row - 8:row + 9, col - 8:col + 9], "object").mean() > 0.5

@@ -18,7 +18,7 @@ import numpy as np
 from eegrasp.errors import EegraspError
 from eegrasp.show.camera import Camera, View, camera_for
 from eegrasp.show.html import arrow_heads
-from eegrasp.show.scene import RGBA, Arrows, Layer, Mesh, Points, Polyline, Scene
+from eegrasp.show.scene import COLOURS, RGBA, Arrows, Layer, Mesh, Points, Polyline, Scene
 
 BACKGROUND = (255, 255, 255)
 MAX_SEGMENTS = 4000
@@ -186,6 +186,24 @@ def text_panel(scene: Scene, posture: str, width: int, height: int) -> Any:
     return im
 
 
+def mark_contacts(im: Any, scene: Scene, cam: Camera) -> None:
+    """Ring and name each chosen contact at its projected pixel, so that one inside a fingertip still shows."""
+    from PIL import ImageDraw
+
+    draw = ImageDraw.Draw(im)
+    size = max(9, min(13, im.height // 36))
+    font, greek = _font(size)
+    r = max(5, im.height // 70)
+    colour = tuple(round(255 * c) for c in COLOURS["contacts"][:3])
+    for item in scene.items:
+        if not (isinstance(item, Points) and item.layer == "contacts"):
+            continue
+        for (u, v), name in zip(cam.project(item.points), item.labels or ("",) * len(item.points), strict=True):
+            draw.ellipse((u - r, v - r, u + r, v + r), outline=colour, width=2)
+            draw.text((u + r + 2, v - r - size), name, fill=(40, 40, 40), font=font)
+    del greek
+
+
 def layout(width: int, height: int, text: bool) -> tuple[int, int]:
     """(panel width, 3D viewport width) of a picture."""
     panel = int(width * PANEL) if text else 0
@@ -231,7 +249,10 @@ def picture(scene: Scene, view: View, width: int, height: int, posture: str | No
     panel, view_w = layout(width, height, text)
     img, cam = render_rgb(scene, view, view_w, height, posture, hidden)
     im = Image.new("RGB", (width, height), BACKGROUND)
-    im.paste(Image.fromarray(img), (panel, 0))
+    view_im = Image.fromarray(img)
+    if text and "contacts" not in hidden:
+        mark_contacts(view_im, scene, cam)
+    im.paste(view_im, (panel, 0))
     if panel:
         im.paste(text_panel(scene, posture or scene.posture, panel, height), (0, 0))
     return im, camera_json(cam, left + panel, top)
