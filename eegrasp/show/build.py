@@ -57,28 +57,29 @@ def contact_items(plan: ShowPlan, length: float) -> tuple[list[Item], str]:
     """Contacts, inward normals, the friction pyramids used (the planner's own edges) and forces."""
     from eegrasp.planner.closure import cone_edges
 
-    if not plan.contacts:
+    contacts = plan.plan.contacts
+    if not contacts:
         return [], ""
-    P = np.asarray([c.point for c in plan.contacts])
-    N = np.asarray([c.normal for c in plan.contacts])
-    F = np.asarray([c.force for c in plan.contacts])
-    names = tuple(c.finger for c in plan.contacts)
+    P = np.asarray([c.point for c in contacts])
+    N = np.asarray([c.normal for c in contacts])
+    F = np.asarray([c.force for c in contacts])
+    names = tuple(c.finger for c in contacts)
     items: list[Item] = [Points("contacts", "contacts", P, COLOURS["contacts"], 0.1 * length, names),
                          Arrows("normals", "inward normals", P, P + 0.8 * length * N, COLOURS["normals"],
                                 0.012 * length, names)]
-    edges = cone_edges(N, np.asarray([c.friction for c in plan.contacts]), plan.cone_edges)
-    for c, e in zip(plan.contacts, edges, strict=True):
+    edges = cone_edges(N, np.asarray([c.friction for c in contacts]), plan.plan.settings.cone_edges)
+    for c, e in zip(contacts, edges, strict=True):
         v, f = pyramid(c.point, e, 0.7 * length)
         items.append(Mesh("cones", f"friction pyramid {c.finger}", v, f, COLOURS["cones"]))
     fmax = float(np.linalg.norm(F, axis=1).max())
     per_newton = nice_step(fmax) if fmax > 0 else 1.0  # N drawn `length` metres long
     tails = P - F * (length / per_newton)
-    labels = tuple(f"{c.finger}: {np.linalg.norm(c.force):.3g} N" for c in plan.contacts)
+    labels = tuple(f"{c.finger}: {np.linalg.norm(c.force):.3g} N" for c in contacts)
     items.append(Arrows("forces", "contact forces", tails, P, COLOURS["forces"], 0.03 * length, labels))
     return items, f"force arrows: {length * 1e3:.0f} mm = {per_newton:g} N"
 
 
-def sweep_items(hand: Any, plan: ShowPlan | None, samples: int, seed: int) -> list[Item]:
+def sweep_items(hand: Any, samples: int, seed: int) -> list[Item]:
     """Each finger's sampled planning-point workspace (eqs. 10, 11) with the plan's samples and seed."""
     from eegrasp.planner.workspace import fingertip_workspaces
 
@@ -89,7 +90,6 @@ def sweep_items(hand: Any, plan: ShowPlan | None, samples: int, seed: int) -> li
             items.append(Polyline("sweeps", f"sweep {ws.finger}", ws.points, rgba, 0.0008))
         else:
             items.append(Points("sweeps", f"sweep {ws.finger}", ws.points, rgba, 0.001))
-    del plan
     return items
 
 
@@ -114,31 +114,24 @@ def _fmt(v: Any) -> str:
     return "[" + ", ".join(f"{float(x):.3f}" for x in v) + "]"
 
 
-def plan_text(plan: ShowPlan) -> list[str]:
+def plan_text(show: ShowPlan) -> list[str]:
     """Status, ε and its metric, primitives with η, motor references: what a plan says about itself."""
-    d = plan.raw
-    fc = sub(d, "force_closure")
-    lines = [f"status: {plan.status}" + (f" ({plan.reason})" if plan.reason else ""), *search_lines(d)]
-    if fc:
-        lines.append(f"force closure: {fc.get('holds')}, ε = {float(fc.get('margin') or 0):.4g}")
-        lines.append(f"metric: {str(fc.get('metric', '')).split(':')[0][:80]}")
+    plan = show.plan
+    fc = plan.force_closure
+    lines = [f"status: {plan.status}" + (f" ({plan.reason})" if plan.reason else ""), *search_lines(show.extras),
+             f"force closure: {fc.holds}, ε = {fc.margin:.4g}", f"metric: {fc.metric.split(':')[0][:80]}"]
     for c in plan.contacts:
         fn = float(np.dot(c.force, c.normal))
         lines.append(f"contact {c.finger}: |f| = {np.linalg.norm(c.force):.3g} N, f_n = {fn:.3g} N, μ = {c.friction:g}")
-    prims = sub(d, "primitives")
     for phase in ("pregrasp", "grasp", "final"):
-        entries = prims.get(phase) if isinstance(prims.get(phase), list) else []
-        if entries:
-            lines.append(f"primitives {phase}: " + ", ".join(
-                f"{e.get('id')} η={float(e.get('eta', 0)):.3f}" for e in entries if isinstance(e, dict)))
-    mot = sub(d, "motors")
-    if plan.motors:
-        lines.append("motors: " + ", ".join(plan.motors))
-    for k in ("pregrasp", "final", "torque"):
-        if isinstance(mot.get(k), list):
-            lines.append(f"  {k}{' (N·m)' if k == 'torque' else ' (rad)'}: {_fmt(mot[k])}")
-    for w in (d.get("warnings") or [])[:6]:
-        lines.append(f"warning: {str(w)[:160]}")
+        etas = getattr(plan.primitives, phase)
+        if etas:
+            lines.append(f"primitives {phase}: " + ", ".join(f"{e.id} η={e.eta:.3f}" for e in etas))
+    lines.append("motors: " + ", ".join(plan.hand.motors))
+    m = plan.motors
+    lines += [f"  pregrasp (rad): {_fmt(m.pregrasp)}", f"  final (rad): {_fmt(m.final)}",
+              f"  torque (N·m): {_fmt(m.torque)}"]
+    lines += [f"warning: {w[:160]}" for w in plan.warnings[:6]]
     return lines
 
 
@@ -146,7 +139,8 @@ def focus(surface: np.ndarray, plan: ShowPlan, hand: np.ndarray | None) -> tuple
     """Frame the grasp: the object and the hand geometry within 1.6 semi-axes of its centre."""
     pts = [surface]
     if hand is not None and len(hand):
-        near = np.linalg.norm(hand - plan.position, axis=1) < 1.6 * float(np.max(plan.a))
+        o = plan.plan.object
+        near = np.linalg.norm(hand - o.position, axis=1) < 1.6 * float(np.max(o.a))
         pts.append(hand[near])
     return bounds(pts)
 
@@ -171,8 +165,9 @@ def search_lines(d: dict[str, Any]) -> list[str]:
 
 def plan_scene(plan: ShowPlan, hand: Any | None, notes: tuple[str, ...] = ()) -> Scene:
     """The scene of one plan: object, regions, contacts, pyramids, forces, palm axes, hand at its postures."""
-    length = 0.8 * float(np.max(plan.a))
-    surface = superquadric_surface(plan.a, plan.epsilon, plan.position, plan.rotation)
+    o = plan.plan.object
+    length = 0.8 * float(np.max(o.a))
+    surface = superquadric_surface(o.a, o.epsilon, o.position, o.rotation)
     items: list[Item] = [surface]
     contacts, legend = contact_items(plan, length)
     items += contacts + crossing_items(plan, 0.07 * length)
@@ -181,11 +176,11 @@ def plan_scene(plan: ShowPlan, hand: Any | None, notes: tuple[str, ...] = ()) ->
     if hand is not None:
         postures = {"open": clamp_open(hand), **plan.postures}
         geometry = hand_geometry(hand, postures)
-        items += sweep_items(hand, plan, plan.samples, plan.seed)
+        items += sweep_items(hand, plan.plan.settings.samples_per_finger, plan.plan.settings.seed)
     items += palm_axes(length)
     first = "pregrasp" if "pregrasp" in postures else "open"
     centre, radius = focus(surface.vertices, plan, geometry.vertices[first] if geometry else None)
-    return Scene(title=f"{plan.hand_name} · {plan.object_name} · {plan.status}", items=tuple(items), hand=geometry,
+    return Scene(title=f"{plan.plan.hand.name} · {o.name} · {plan.plan.status}", items=tuple(items), hand=geometry,
                  postures=tuple(postures), posture=first, text=(*notes, *plan_text(plan)),
                  legend=(legend,) if legend else (), scale=radius, centre=centre)
 
@@ -202,7 +197,7 @@ def sim_scene(sim: ShowSim, hand: Any | None, notes: tuple[str, ...] = ()) -> Sc
         if sim.at_release is not None:
             pose["released"] = sim.at_release
         geometry = hand_geometry(hand, pose)
-        items += sweep_items(hand, sim.plan, sim.plan.samples, sim.plan.seed)
+        items += sweep_items(hand, sim.plan.plan.settings.samples_per_finger, sim.plan.plan.settings.seed)
         postures = tuple(pose)
     verdict = "HELD" if sim.held else "DROPPED"
     text = (f"simulation: {verdict} (under gravity: {'held' if sim.held_under_gravity else 'not held'})",
@@ -210,7 +205,7 @@ def sim_scene(sim: ShowSim, hand: Any | None, notes: tuple[str, ...] = ()) -> Sc
     first = "released" if "released" in postures else ("pregrasp" if "pregrasp" in postures else "open")
     surface = next(it for it in items if isinstance(it, Mesh) and it.layer == "object")
     centre, radius = focus(surface.vertices, sim.plan, geometry.vertices[first] if geometry else None)
-    return Scene(title=f"{sim.plan.hand_name} · {sim.plan.object_name} · simulation: {verdict.lower()}",
+    return Scene(title=f"{sim.plan.plan.hand.name} · {sim.plan.plan.object.name} · simulation: {verdict.lower()}",
                  items=tuple(items), hand=geometry, postures=postures, posture=first, text=text,
                  legend=base.legend, scale=radius, centre=centre)
 
@@ -233,7 +228,7 @@ def hand_scene(hand: Any, source: str) -> Scene:
     pose = {f"{int(s * 100)}% closed": q0 + s * (far - q0) for s in HAND_STROKES}
     geometry = hand_geometry(hand, pose)
     centre, radius = bounds([*geometry.vertices.values(), *(s.reshape(-1, 3) for s in geometry.skeleton.values())])
-    items: list[Item] = [*sweep_items(hand, None, 60, 0), *palm_axes(0.3 * radius)]
+    items: list[Item] = [*sweep_items(hand, 60, 0), *palm_axes(0.3 * radius)]
     fingers = ", ".join(f"{f.name} (tip {f.tip})" for f in hand.fingers)
     text = (f"hand {hand.name} from {source}", f"actuators: {', '.join(hand.actuators)}",
             "limits: " + ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(lo, hi, strict=True)),

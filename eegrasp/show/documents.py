@@ -16,6 +16,7 @@ from typing import Any, Literal
 import numpy as np
 
 from eegrasp.errors import InputError
+from eegrasp.plan import Plan
 
 Kind = Literal["hand", "plan", "search", "sim"]
 MAX_BYTES = 64 * 1024 * 1024  # a plan is ~20 kB; a search result of 1000 plans stays well below
@@ -27,39 +28,26 @@ FIX = "give a plan written by `eegrasp plan`"
 
 
 @dataclass(frozen=True, eq=False)
-class ShowContact:
-    """One planned contact: finger, point, inward unit normal, friction μ, force by the finger (N)."""
-
-    finger: str
-    point: np.ndarray
-    normal: np.ndarray
-    friction: float
-    force: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
 class ShowPlan:
-    """The fields of an `eegrasp/plan@1` document that a scene draws."""
+    """A typed plan (`eegrasp.plan.Plan`) and the records outside it that a viewer shows: a search
+    result's `search` and `simulation` entries."""
 
     source: str
-    raw: dict[str, Any]
-    status: str
-    reason: str | None
-    hand_name: str
-    profile: str | None
-    sha256: str | None
-    motors: tuple[str, ...]
-    object_name: str
-    a: np.ndarray
-    epsilon: np.ndarray
-    position: np.ndarray
-    rotation: np.ndarray
-    contacts: tuple[ShowContact, ...]
-    crossings: dict[str, np.ndarray]  # finger → (k, 3) crossing points
-    postures: dict[str, np.ndarray]  # pregrasp / final when the plan has them
-    samples: int
-    seed: int
-    cone_edges: int
+    plan: Plan
+    extras: dict[str, Any]
+
+    @property
+    def postures(self) -> dict[str, np.ndarray]:
+        """The plan's hand postures: pre-grasp and final motor vectors (none for no_grasp: they are zeros)."""
+        if self.plan.status != "ok":
+            return {}
+        return {"pregrasp": self.plan.motors.pregrasp, "final": self.plan.motors.final}
+
+    @property
+    def crossings(self) -> dict[str, np.ndarray]:
+        """Every region's crossing points (the independent contact regions), per finger."""
+        return {r.finger: np.asarray([c.point for c in r.crossings], float).reshape(-1, 3)
+                for r in self.plan.regions or ()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,90 +82,18 @@ def sub(doc: dict[str, Any], key: str) -> dict[str, Any]:
     return v if isinstance(v, dict) else {}
 
 
-def _dict(src: object, doc: dict[str, Any], key: str) -> dict[str, Any]:
-    """A required sub-object."""
-    v = doc.get(key)
-    if not isinstance(v, dict):
-        raise InputError.at(src, key, "missing or not an object", FIX)
-    return v
-
-
-def _contacts(src: object, doc: dict[str, Any]) -> tuple[ShowContact, ...]:
-    """The plan's contacts, each field checked."""
-    raw = doc.get("contacts") or []
-    if not isinstance(raw, list) or len(raw) > MAX_CONTACTS:
-        raise InputError.at(src, "contacts", f"expected a list of at most {MAX_CONTACTS} contacts", FIX)
-    out = []
-    for i, c in enumerate(raw):
-        if not isinstance(c, dict) or not isinstance(c.get("finger"), str):
-            raise InputError.at(src, f"contacts[{i}]", "expected an object with a finger name", FIX)
-        n = numbers(src, f"contacts[{i}].normal", c.get("normal"), (3,))
-        if not 0.99 < float(np.linalg.norm(n)) < 1.01:
-            raise InputError.at(src, f"contacts[{i}].normal", "not a unit vector", FIX)
-        mu = float(numbers(src, f"contacts[{i}].friction", [c.get("friction")], (1,))[0])
-        out.append(ShowContact(c["finger"], numbers(src, f"contacts[{i}].point", c.get("point"), (3,)), n, mu,
-                               numbers(src, f"contacts[{i}].force", c.get("force"), (3,))))
-    return tuple(out)
-
-
-def _crossings(src: object, doc: dict[str, Any]) -> dict[str, np.ndarray]:
-    """Every region's crossing points (the independent contact regions), per finger."""
-    regions = doc.get("regions") or []
-    if not isinstance(regions, list):
-        raise InputError.at(src, "regions", "expected a list", FIX)
-    out: dict[str, np.ndarray] = {}
-    for i, r in enumerate(regions[:MAX_CONTACTS]):
-        if not isinstance(r, dict) or not isinstance(r.get("finger"), str) or not isinstance(r.get("crossings", []),
-                                                                                               list):
-            raise InputError.at(src, f"regions[{i}]", "expected a finger name and a crossings list", FIX)
-        pts = [numbers(src, f"regions[{i}].crossings[{k}].point", c.get("point") if isinstance(c, dict) else c, (3,))
-               for k, c in enumerate(r.get("crossings", [])[:MAX_POINTS])]
-        out[r["finger"]] = np.asarray(pts, float).reshape(-1, 3)
-    return out
-
-
-def _int(src: object, place: str, value: Any, default: int, lo: int, hi: int) -> int:
-    """A bounded integer setting (the plan's default when absent)."""
-    if value is None:
-        return default
-    if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
-        raise InputError.at(src, place, f"expected an integer in [{lo}, {hi}], got {value!r}", FIX)
-    return value
-
-
-def plan_view(src: object, doc: dict[str, Any]) -> ShowPlan:
-    """Check and collect the drawn fields of a parsed plan document."""
-    status = doc.get("status")
-    if status not in ("ok", "no_grasp"):
-        raise InputError.at(src, "status", f"expected 'ok' or 'no_grasp', got {status!r}", FIX)
-    hand, obj = _dict(src, doc, "hand"), _dict(src, doc, "object")
-    motors = hand.get("motors")
-    if not isinstance(motors, list) or not all(isinstance(m, str) for m in motors) or len(motors) > 256:
-        raise InputError.at(src, "hand.motors", "expected the list of motor names", FIX)
-    a = numbers(src, "object.a", obj.get("a"), (3,))
-    eps = numbers(src, "object.epsilon", obj.get("epsilon"), (2,))
-    if np.any(a <= 0) or np.any(eps <= 0):
-        raise InputError.at(src, "object", "semi-axes and exponents must be positive", FIX)
-    R = numbers(src, "object.rotation", obj.get("rotation"), (3, 3))
+def _check_drawable(src: object, plan: Plan) -> None:
+    """What the scene needs beyond the typed parse: unit normals and a proper rotation."""
+    R = plan.object.rotation
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
         raise InputError.at(src, "object.rotation", "not a rotation matrix", FIX)
-    mot = sub(doc, "motors")
-    postures = {k: numbers(src, f"motors.{k}", mot[k], (len(motors),)) for k in ("pregrasp", "final")
-                if mot.get(k) is not None and status == "ok"}  # a no_grasp plan's motor vectors are zeros
-    settings = sub(doc, "settings")
-    sha = hand.get("sha256")
-    return ShowPlan(
-        source=str(src), raw=doc, status=status,
-        reason=doc.get("reason") if isinstance(doc.get("reason"), str) else None,
-        hand_name=str(hand.get("name", "hand")),
-        profile=hand.get("profile") if isinstance(hand.get("profile"), str) else None,
-        sha256=sha if isinstance(sha, str) else None, motors=tuple(motors), object_name=str(obj.get("name", "object")),
-        a=a, epsilon=eps, position=numbers(src, "object.position", obj.get("position"), (3,)), rotation=R,
-        contacts=_contacts(src, doc), crossings=_crossings(src, doc), postures=postures,
-        samples=_int(src, "settings.samples_per_finger", settings.get("samples_per_finger"), 120, 2, 100_000),
-        seed=_int(src, "settings.seed", settings.get("seed"), 0, 0, 2**63),
-        cone_edges=_int(src, "settings.cone_edges", settings.get("cone_edges"), 8, 1, 360),
-    )
+    if np.any(plan.object.a <= 0) or np.any(plan.object.epsilon <= 0):
+        raise InputError.at(src, "object", "semi-axes and exponents must be positive", FIX)
+    for i, c in enumerate(plan.contacts):
+        if not 0.99 < float(np.linalg.norm(c.normal)) < 1.01:
+            raise InputError.at(src, f"contacts[{i}].normal", "not a unit vector", FIX)
+    if len(plan.contacts) > MAX_CONTACTS:
+        raise InputError.at(src, "contacts", f"more than {MAX_CONTACTS} contacts", FIX)
 
 
 def read_bytes(path: Path) -> bytes:
@@ -196,33 +112,32 @@ def read_bytes(path: Path) -> bytes:
 
 
 def detect_kind(path: Path, data: bytes) -> Kind:
-    """What the input is: a hand file by its suffix, else by the JSON schema of its first document."""
+    """What the input is: a hand file by its suffix; else one JSON object (a plan, or a report by its
+    schema) or several lines of them (a search result)."""
     if path.suffix.lower() in HAND_SUFFIXES:
         return "hand"
-    head = data.lstrip()[:1]
-    if head != b"{":
+    if data.lstrip()[:1] != b"{":
         raise InputError.at(path, None, "neither a hand file (.yaml, .urdf, .xacro, .xml) nor a JSON document",
                             "give a hand, a plan, a search result (JSON Lines) or a simulation report")
-    lines = [ln for ln in data.splitlines() if ln.strip()]
-    first = lines[0] if lines else b""
     try:
-        one = json.loads(data)
+        doc = json.loads(data)
     except (json.JSONDecodeError, UnicodeDecodeError):
-        one = None
-    if one is None and len(lines) > 1:
-        return "search"
-    doc = one if isinstance(one, dict) else {}
-    if doc.get("schema") == "eegrasp/sim@1":
+        lines = [ln for ln in data.splitlines() if ln.strip()]
+        return "search" if len(lines) > 1 else "plan"  # a single broken document: the plan parser says where
+    if isinstance(doc, dict) and doc.get("schema") == "eegrasp/sim@1":
         return "sim"
-    del first
     return "plan"
 
 
 def parse_plan(src: object, data: bytes | str) -> ShowPlan:
-    """One plan document (bytes or text) → ShowPlan, through the shared plan parser."""
-    from eegrasp.plan import parse_plan_document
+    """One plan document (bytes or text) → ShowPlan: the typed Plan, plus its search/simulation records."""
+    from eegrasp.plan import Plan, parse_plan_document
 
-    return plan_view(src, parse_plan_document(src, data))
+    plan = Plan.parse(src, data)
+    _check_drawable(src, plan)
+    raw = parse_plan_document(src, data) if (b'"search"' in data if isinstance(data, bytes) else '"search"' in data) \
+        else {}
+    return ShowPlan(str(src), plan, {k: raw[k] for k in ("search", "simulation") if isinstance(raw.get(k), dict)})
 
 
 def parse_search(path: Path, data: bytes) -> list[ShowPlan]:
@@ -242,17 +157,18 @@ def parse_search(path: Path, data: bytes) -> list[ShowPlan]:
 def resolve_hand(plan: ShowPlan, base: Path, override: Path | None) -> tuple[Path | None, str | None]:
     """The plan's hand file (--hand, else hand.profile from the working folder, then the plan's folder),
     and a problem with it: missing, or its sha256 not the one the plan recorded (None when all is well)."""
+    profile, sha = plan.plan.hand.profile, plan.plan.hand.sha256
     if override is not None:
         cands = [override]
-    elif plan.profile:
-        cands = [Path(plan.profile), base / plan.profile]
+    elif profile:
+        cands = [Path(profile), base / profile]
     else:
         return None, f"{plan.source}: hand.profile: the plan names no hand file (pass --hand FILE)"
     for cand in cands:
         if cand.is_file():
-            if plan.sha256 and hashlib.sha256(read_bytes(cand)).hexdigest() != plan.sha256:
+            if sha and hashlib.sha256(read_bytes(cand)).hexdigest() != sha:
                 return cand, (f"{cand}: differs from the hand file the plan was made with "
-                              f"(sha256 {plan.sha256[:12]}…); the drawing may not match the plan")
+                              f"(sha256 {sha[:12]}…); the drawing may not match the plan")
             return cand, None
     return None, f"{plan.source}: hand.profile: hand file {cands[0]} not found (pass --hand FILE)"
 
@@ -277,7 +193,8 @@ def parse_sim(path: Path, data: bytes, plan_override: Path | None) -> ShowSim:
     plan = parse_plan(plan_path, read_bytes(plan_path))
     mot = sub(doc, "motors")
     release = mot.get("at_release")
-    at_release = numbers(path, "motors.at_release", release, (len(plan.motors),)) if release is not None else None
+    na = plan.plan.n_motors
+    at_release = numbers(path, "motors.at_release", release, (na,)) if release is not None else None
     trace = doc.get("object_path")
     pts = numbers(path, "object_path.position", trace.get("position"), (-1, 3)) if isinstance(trace, dict) else None
     return ShowSim(str(path), doc, plan, doc["held"], doc["held_under_gravity"], at_release, pts)

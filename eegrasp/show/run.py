@@ -87,8 +87,9 @@ def _plan_hand(plan: ShowPlan, base: Path, opts: ShowOptions, warn: Callable[[st
     if path is None:
         return None, "hand not drawn: " + (problem or "no hand file")
     hand = load_hand(path, srdf=opts.srdf, packages=opts.packages, trust_xacro=opts.trust_xacro)
-    if tuple(hand.actuators) != plan.motors:
-        raise InputError.at(plan.source, "hand.motors", f"motors {list(plan.motors)} do not match {path}'s actuators "
+    if tuple(hand.actuators) != plan.plan.hand.motors:
+        raise InputError.at(plan.source, "hand.motors", f"motors {list(plan.plan.hand.motors)} do not match {path}'s "
+                            f"actuators "
                             f"{list(hand.actuators)}", "pass the hand the plan was made for (--hand)")
     return hand, (None if problem is None else "note: " + problem)
 
@@ -111,7 +112,7 @@ def build_scenes(path: Path, opts: ShowOptions, warn: Callable[[str], None]) -> 
     plans = [parse_plan(path, data)] if kind == "plan" else parse_search(path, data)
     scenes, hands = [], {}
     for k, plan in enumerate(plans):
-        key = (plan.profile, plan.sha256)
+        key = (plan.plan.hand.profile, plan.plan.hand.sha256)
         if key not in hands:
             hands[key] = _plan_hand(plan, path.parent, opts, warn)
         hand, note = hands[key]
