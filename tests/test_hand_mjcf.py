@@ -153,6 +153,13 @@ def test_mjcf_refusals(tmp_path: Path) -> None:
     big.write_text("<mujoco>" + "<!--" + "x" * (17 * 2**20) + "--></mujoco>")
     r = run_cli("check", str(big))
     assert r.returncode == 2 and "too large" in r.stderr and r.stderr.count("\n") == 1
+    with open(tmp_path / "huge.stl", "wb") as fh:  # sparse: 65 MiB without writing them
+        fh.truncate(65 * 2**20)
+    asset = tmp_path / "asset.xml"
+    asset.write_text('<mujoco><asset><mesh file="huge.stl"/></asset><worldbody/></mujoco>')
+    with pytest.raises(InputError) as exc:
+        load_hand(asset)
+    assert "over the 64 MiB limit" in exc.value.message
 
 
 def test_init_on_an_mjcf_hand(tmp_path: Path) -> None:

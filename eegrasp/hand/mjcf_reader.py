@@ -53,9 +53,35 @@ def _vec(v: Any) -> tuple[float, float, float]:
     return (float(v[0]), float(v[1]), float(v[2]))
 
 
+def _check_files(path: Path, base: Path, depth: int) -> None:
+    """Bound what mujoco will read: this file and its includes as text (16 MiB each, at most 8 deep),
+    every referenced asset file (meshes, textures, height fields) under the mesh size limit."""
+    from eegrasp.hand.geometry import MAX_MESH_BYTES
+    from eegrasp.hand.urdf import parse_xml
+
+    if depth > 8:
+        raise InputError.at(path, "<include>", "includes nested more than 8 deep", "flatten the includes")
+    root = parse_xml(read_text(path, "MJCF"), path, "MJCF")
+    comp = root.find("compiler")
+    dirs = {k: (comp.get(k) if comp is not None else None) for k in ("meshdir", "texturedir", "assetdir")}
+    asset_dir = base / (dirs["assetdir"] or "")
+    for el in root.iter("include", "mesh", "texture", "hfield", "skin"):
+        f = el.get("file")
+        if not f:
+            continue
+        if el.tag == "include":
+            _check_files(base / f, base, depth + 1)
+            continue
+        sub = dirs["meshdir"] if el.tag in ("mesh", "skin") else (dirs["texturedir"] if el.tag == "texture" else None)
+        ref = (base / sub / f) if sub else (asset_dir / f)
+        if ref.is_file() and ref.stat().st_size > MAX_MESH_BYTES:
+            raise InputError.at(path, f"<{el.tag} file={f!r}>", f"{ref} is {ref.stat().st_size} bytes, over the "
+                                f"{MAX_MESH_BYTES >> 20} MiB limit", "decimate or drop the asset")
+
+
 def compile_mjcf(path: Path) -> Any:
     """Compile an MJCF file with mujoco (bounded read first); refusals are one line, exit 2."""
-    read_text(path, "MJCF")  # size, emptiness, binary, UTF-8 bounds before mujoco sees it
+    _check_files(path, path.parent, 0)
     try:
         import mujoco
     except ImportError:
