@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.conftest import PROFILES, REPO, rosee_or_skip, run_cli
+from tests.conftest import PROFILES, REPO, SHARED, rosee_or_skip, run_cli
 from tests.show_helpers import hue_mask, load_rgb, make_plan, png_camera, project
 
 pytest.importorskip("mujoco", reason="PNG output renders with MuJoCo (pip install -e '.[show]')")
@@ -118,6 +118,29 @@ def test_show_a_reference_hand(name: str, tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     page = out.read_text()
     assert '"hand_trace":0' in page and "% closed" in page
+
+
+def test_show_an_mjcf_hand(tmp_path: Path) -> None:
+    """An MJCF hand (here the one `eegrasp model` writes): reading it imports MuJoCo before the picture's GL."""
+    mjcf, out = tmp_path / "tri.xml", tmp_path / "tri.png"
+    assert run_cli("model", "profiles/tri_dex.yaml", "--mjcf", str(mjcf), cwd=REPO).returncode == 0
+    r = show(str(mjcf), "-o", str(out), "--size", "320x240", "--no-text")
+    assert r.returncode == 0, r.stderr
+    img = load_rgb(out)
+    assert (img != 255).any(axis=2).mean() > 0.05
+
+
+@pytest.mark.shared
+def test_show_a_plain_urdf_hand(tmp_path: Path) -> None:
+    """A maker's URDF with no SRDF (Allegro): fingers inferred, drawn with its meshes."""
+    rosee_or_skip()
+    urdf = SHARED / "reference" / "dex" / "allegro_hand" / "allegro_hand_right.urdf"
+    if not urdf.is_file():
+        pytest.skip(f"{urdf} not found")
+    out = tmp_path / "allegro.html"
+    r = show(str(urdf), "-o", str(out), cwd=urdf.parent)
+    assert r.returncode == 0, r.stderr
+    assert '"hand_trace":0' in out.read_text() and "inferred" in out.read_text()
 
 
 def test_unknown_output_extension(plans: dict[str, Path], tmp_path: Path) -> None:

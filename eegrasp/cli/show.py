@@ -20,7 +20,11 @@ def check_output(output: Path) -> None:
     from eegrasp.jsonio import probe_writable
     from eegrasp.show.run import output_format
 
-    output_format(output)
+    if output_format(output) == "png":
+        import os  # the GL platform is fixed when mujoco is first imported (an MJCF hand, --validate): set it now
+
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
     folder = output.parent
     if not folder.is_dir():
         raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
