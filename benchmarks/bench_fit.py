@@ -9,15 +9,19 @@ points replaced by points uniform in the surface's bounding box doubled about it
 the points a distant camera looking along a random direction v sees (n·v < 0), about half, drawn
 until there are 2,000. Error: the mean |radial distance| of 2,000 fresh true-surface points to the
 fitted superquadric, ÷ the largest true semi-axis (so an equivalent re-parameterisation scores 0).
-Time: the wall time of `recover` (one core of this machine, shared).
+Time: the CPU time of `recover` (`time.process_time`, one BLAS thread as `eegrasp` runs it): the
+machine is shared, and wall time under load measures the neighbours.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as `eegrasp` sets it (eegrasp/cli/__init__.py)
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -85,9 +89,9 @@ def run_case(name: str, trials: int, n: int, seed: int) -> tuple[np.ndarray, np.
     for _ in range(trials):
         sq = random_sq(rng)
         pts = make_cloud(sq, n, rng, **CASES[name])
-        t = time.perf_counter()
+        t = time.process_time()
         rec = recover(pts, FitSettings())
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
         errs.append(surface_error(sq, rec.superquadric, rng))
     return np.array(errs), np.array(times)
 
@@ -101,7 +105,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--sizes", action="store_true", help="also time 1 % noise + 20 % outliers at 300…10k points")
     args = ap.parse_args()
-    print(f"{'case':14s} {'median %':>9s} {'p90 %':>8s} {'<1 %':>6s} {'median ms':>10s} {'p90 ms':>8s}")
+    print(f"{'case':14s} {'median %':>9s} {'p90 %':>8s} {'<1 %':>6s} {'median ms':>10s} {'p90 ms':>8s}  (CPU)")
     for name in args.cases.split(","):
         e, t = run_case(name, args.trials, args.points, args.seed)
         print(

@@ -46,7 +46,7 @@ def zyz_degrees(R: np.ndarray) -> np.ndarray:
 def quality_lines(q: FitQuality) -> list[str]:
     """The quality figures as short human lines (stderr and the file's comments)."""
     lines = [
-        f"rms {1e3 * q.rms:.3f} mm, p95 {1e3 * q.p95:.3f} mm (radial distance of the inliers to the surface)",
+        f"rms {1e3 * q.rms:.3f} mm, p95 {1e3 * q.p95:.3f} mm (distance of the inliers to the surface)",
         f"inliers {100 * q.inlier_fraction:.1f} % of {q.points} points, surface covered {100 * q.coverage:.0f} %, "
         f"{q.iterations} EM iterations, {q.switches} similarity switches",
     ]

@@ -8,6 +8,9 @@ w. EM alternates
 - E-step: the posterior inlier probability p_i = 1 / (1 + c·exp(d_i²/2σ²)), c = w/(1−w)·A·√(2πσ²)/V;
 - M-step: a few bounded trust-region steps (scipy `least_squares`, exact Jacobian) on Σ p_i d_i²,
   then closed-form σ² = Σ p d² / Σ p and w = 1 − mean(p);
+- the distance: the radial one while searching (robust far from the surface), then, for the
+  refinement, the radial one × cos(ray, normal), a first-order Euclidean distance whose noise does
+  not grow where rays meet the surface obliquely (a more efficient estimate);
 - S-step: when the cost stops falling, a similarity search over the superquadric's near-symmetric
   re-parameterisations (the axes relabelled cyclically with the exponents exchanged; the 45° dual of
   a square-ish cross-section, ε ↔ 2 − ε) — the local minima EM alone gets stuck in. A candidate is
@@ -43,6 +46,7 @@ class FitSettings:
     inner_steps: int = 4  # least_squares evaluations per M-step
     tol: float = 1e-3  # relative cost decrease below which the S-step runs / EM stops
     max_switch: int = 3
+    max_candidates: int = 2  # candidates refined per S-step (the cheapest first)
     switch_every: int = 8  # run the S-step after this many iterations without one, converged or not
     adapt_outliers: bool = True  # re-estimate w in every M-step (else keep the prior)
     max_outlier_ratio: float = 0.9
@@ -60,7 +64,7 @@ class Recovery:
     """A recovered superquadric (input frame) with the mixture's state on every input point."""
 
     superquadric: Superquadric
-    distance: np.ndarray  # (N,) signed radial distance of each point, m
+    distance: np.ndarray  # (N,) signed distance of each point (radial × cos(ray, normal)), m
     inlier_prob: np.ndarray  # (N,) posterior probability of being on the surface
     sigma: float  # noise scale, m
     outlier_ratio: float
@@ -75,6 +79,7 @@ class _State:
     R_ref: np.ndarray
     sigma2: float
     w: float
+    normal: bool = False  # the distance: radial (search) or its first-order Euclidean form (refinement)
 
 
 def _area(x: np.ndarray) -> float:
@@ -109,10 +114,12 @@ def _mstep(st: _State, P: np.ndarray, p: np.ndarray, steps: int, bounds) -> tupl
     sw = np.sqrt(p)
 
     def fun(x: np.ndarray) -> np.ndarray:
-        return sw * radial(x, P, st.R_ref)[0]
+        return sw * radial(x, P, st.R_ref, normal=st.normal)[0]
 
     def jac(x: np.ndarray) -> np.ndarray:
-        return sw[:, None] * radial(x, P, st.R_ref, jac=True)[1]
+        J = radial(x, P, st.R_ref, jac=True, normal=st.normal)[1]
+        assert J is not None
+        return sw[:, None] * J
 
     x0 = np.clip(st.x, bounds[0], bounds[1])
     res = least_squares(fun, x0, jac=jac, bounds=bounds, method="trf", max_nfev=steps, x_scale="jac")
@@ -147,10 +154,10 @@ def _candidates(x: np.ndarray, R: np.ndarray) -> list[tuple[np.ndarray, np.ndarr
 def _switch(st: _State, P: np.ndarray, p: np.ndarray, cost: float, settings: FitSettings, bounds) -> bool:
     """S-step: try the candidates in order of their cost, keep the first that beats `cost`."""
     cands = _candidates(st.x, st.R_ref)
-    costs = [float(np.sum(p * radial(np.clip(x, *bounds), P, R)[0] ** 2)) for x, R in cands]
-    for i in np.argsort(costs):
+    costs = [float(np.sum(p * radial(np.clip(x, *bounds), P, R, normal=st.normal)[0] ** 2)) for x, R in cands]
+    for i in np.argsort(costs)[: settings.max_candidates]:
         x, R = cands[i]
-        trial = _State(np.clip(x, *bounds), R, st.sigma2, st.w)
+        trial = _State(np.clip(x, *bounds), R, st.sigma2, st.w, st.normal)
         xn, Rn, c = _mstep(trial, P, p, settings.inner_steps, bounds)
         if c < cost:
             st.x, st.R_ref = xn, Rn
@@ -169,7 +176,7 @@ def _em(
     bounds = _bounds(P)
     cost, switches, it, last = np.inf, 0, 0, 0
     for it in range(1, settings.max_em + 1):
-        d = radial(st.x, P, st.R_ref)[0]
+        d = radial(st.x, P, st.R_ref, normal=st.normal)[0]
         p, _ = _posterior(d, st, V)
         x, R, cost_n = _mstep(st, P, p, steps, bounds)
         rel = (cost - cost_n) / max(cost_n, 1e-300) if np.isfinite(cost) else np.inf
@@ -184,13 +191,21 @@ def _em(
             switches, last = switches + 1, it
             if not _switch(st, P, p, cost, settings, bounds) and it > 4 and rel < tol:
                 break
-    d = radial(st.x, P, st.R_ref)[0]
+    d = radial(st.x, P, st.R_ref, normal=st.normal)[0]
     _, ll = _posterior(d, st, V)
     return st, it, switches, ll
 
 
 def _starts(P: np.ndarray, settings: FitSettings) -> list[_State]:
-    """Initial states: principal axes at the centroid, and centres pushed back along the view."""
+    """Initial states: principal axes of the densest half, and centres pushed back along the view.
+
+    Surface points crowd together, uniform outliers do not: the half of the points with the nearest
+    8th neighbour gives the start, which is what keeps 50 % outliers from steering it.
+    """
+    from scipy.spatial import cKDTree
+
+    kth = np.asarray(cKDTree(P).query(P, k=9)[0])[:, -1]
+    P = P[kth <= np.median(kth)]
     c = np.median(P, axis=0)
     C = np.cov((P - c).T)
     _, vecs = np.linalg.eigh(C)
@@ -266,14 +281,14 @@ def recover(points: np.ndarray, settings: FitSettings | None = None) -> Recovery
             _em(s0, P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps) for s0 in starts[1:]
         ]
     st, it, sw, _ = _best(runs, P_coarse, V)
-    if len(P) > len(P_coarse):  # refine on the full (sub)sample, no more switching
-        st, it2, _, _ = _em(st, P, V, settings, 0, settings.refine_tol, settings.refine_steps)
-        it += it2
+    st.normal = True  # refine on the full (sub)sample with the Euclidean-like distance, no more switching
+    st, it2, _, _ = _em(st, P, V, settings, 0, settings.refine_tol, settings.refine_steps)
+    it += it2
     if len(P) < len(P_all):  # polish on every point
-        p, _ = _posterior(radial(st.x, P_all, st.R_ref)[0], st, V)
+        p, _ = _posterior(radial(st.x, P_all, st.R_ref, normal=st.normal)[0], st, V)
         st.x, st.R_ref, cost = _mstep(st, P_all, p, settings.inner_steps, _bounds(P_all))
         st.sigma2 = max(cost / max(p.sum(), 1e-12), _SIG2_MIN)
-    d = radial(st.x, P_all, st.R_ref)[0]
+    d = radial(st.x, P_all, st.R_ref, normal=st.normal)[0]
     p, ll = _posterior(d, st, V)
     x = st.x
     sq = Superquadric(x[2:5] * scale, x[:2], x[8:11] * scale + t0, st.R_ref)

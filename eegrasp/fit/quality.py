@@ -20,8 +20,8 @@ class FitQuality:
     """The figures `eegrasp fit` prints and records (distances in metres)."""
 
     points: int
-    rms: float  # RMS radial distance of the inliers to the surface
-    p95: float  # 95th percentile of |radial distance| of the inliers
+    rms: float  # RMS distance of the inliers to the surface (first-order Euclidean)
+    p95: float  # 95th percentile of |distance| of the inliers
     inlier_fraction: float
     coverage: float  # fraction of the fitted surface with an inlier nearby
     iterations: int
@@ -38,7 +38,7 @@ def coverage(sq: Superquadric, inliers: np.ndarray, rng: np.random.Generator) ->
     tree = cKDTree(inliers)
     nn = np.asarray(tree.query(inliers[:: max(1, len(inliers) // 500)], k=2)[0])
     spacing = float(np.median(nn[:, 1]))
-    dist, _ = tree.query(sample_superquadric(sq, 400, rng), k=1)
+    dist, _ = tree.query(sample_superquadric(sq, 400, rng, fine=False), k=1)
     return float(np.mean(dist < max(0.1 * float(np.mean(sq.a)), 2.0 * spacing)))
 
 

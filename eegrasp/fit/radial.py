@@ -38,8 +38,16 @@ def rotation(x: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     return R_ref @ rodrigues(x[5:8])
 
 
-def radial(x: np.ndarray, P: np.ndarray, R_ref: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-    """Signed radial distances d (N,) of points P (N,3) and, when asked, ∂d/∂x (N,11)."""
+def radial(
+    x: np.ndarray, P: np.ndarray, R_ref: np.ndarray, jac: bool = False, normal: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Signed radial distances d (N,) of points P (N,3) and, when asked, ∂d/∂x (N,11).
+
+    With `normal`, d is scaled by κ = cos(ray, normal) = 1/(|q|·|∇log G|) (Euler's identity
+    q·∇log G = 1): (1 − 1/G)/|∇log G|, the first-order Euclidean distance to the surface, whose noise
+    does not grow where the ray meets the surface obliquely. Its Jacobian is κ·∂d/∂x (the ∂κ term
+    is dropped: it is multiplied by d, zero on the surface).
+    """
     e1, e2 = float(x[0]), float(x[1])
     a = x[2:5]
     R = rotation(x, R_ref)
@@ -58,31 +66,48 @@ def radial(x: np.ndarray, P: np.ndarray, R_ref: np.ndarray, jac: bool = False) -
     with np.errstate(over="ignore", divide="ignore"):
         inv_g = np.exp(-logG)
     d = r * (1.0 - inv_g)
-    if not jac:
+    if not (jac or normal):
         return d, None
     wu = np.exp(u - logF)
-    wv = 1.0 - wu
     wx = np.exp(al - Ls)
-    wy = 1.0 - wx
+    sgn = np.sign(q)
+    with np.errstate(over="ignore", under="ignore"):
+        grad = np.stack(  # ∇_q log G
+            [
+                sgn[:, 0] * wu * np.exp(al - Ls - lq[:, 0]),
+                sgn[:, 1] * wu * np.exp(be - Ls - lq[:, 1]),
+                sgn[:, 2] * np.exp(v - logF - lq[:, 2]),
+            ],
+            axis=1,
+        )
+    kappa = np.ones_like(d)
+    if normal:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            kappa = 1.0 / (r * np.sqrt(np.einsum("ij,ij->i", grad, grad)))
+        kappa = np.where(np.isfinite(kappa), np.clip(kappa, 0.0, 1.0), 1.0)
+        d = d * kappa
+    if not jac:
+        return d, None
+    return d, kappa[:, None] * _jacobian(x, q, D, R, r, inv_g, grad, (wu, wx, Ls, u, v, logF, al, be))
+
+
+def _jacobian(x: np.ndarray, q: np.ndarray, D: np.ndarray, R: np.ndarray, r: np.ndarray, inv_g: np.ndarray,
+              grad: np.ndarray, terms: tuple[np.ndarray, ...]) -> np.ndarray:
+    """∂d/∂x (N,11) of the radial distance from the terms `radial` computed."""
+    wu, wx, Ls, u, v, logF, al, be = terms
+    a = x[2:5]
+    wv, wy = 1.0 - wu, 1.0 - wx
     s = r * inv_g  # r/G: ∂d/∂θ = s·∂logG/∂θ for every θ but q through r
-    J = np.empty((len(P), 11))
+    J = np.empty((len(q), 11))
     J[:, 0] = s * 0.5 * (logF - wu * u - wv * v)
     J[:, 1] = s * 0.5 * wu * (Ls - wx * al - wy * be)
     J[:, 2] = -s * wu * wx / a[0]
     J[:, 3] = -s * wu * wy / a[1]
     J[:, 4] = -s * wv / a[2]
-    sgn = np.sign(q)
-    with np.errstate(over="ignore", under="ignore"):
-        gx = sgn[:, 0] * wu * np.exp(al - Ls - lq[:, 0])
-        gy = sgn[:, 1] * wu * np.exp(be - Ls - lq[:, 1])
-        gz = sgn[:, 2] * np.exp(v - logF - lq[:, 2])
     rs = np.where(r > 0, r, 1.0)
-    g = q * ((1.0 - inv_g) / rs)[:, None]
-    g[:, 0] += s * gx
-    g[:, 1] += s * gy
-    g[:, 2] += s * gz
+    g = q * ((1.0 - inv_g) / rs)[:, None] + s[:, None] * grad
     g[~np.isfinite(g)] = 0.0  # ∂d/∂q
     J[:, 5:8] = np.cross(g, q) @ _right_jacobian(x[5:8])  # q(ω+δ) ≈ q + q × (J_r δ)
     J[:, 8:11] = -g @ R.T  # ∂q/∂t = −Rᵀ
     J[~np.isfinite(J)] = 0.0
-    return d, J
+    return J

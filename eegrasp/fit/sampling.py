@@ -57,9 +57,9 @@ def project_to_surface(sq: Superquadric, q: np.ndarray) -> np.ndarray:
     return q * np.exp(-logG)[:, None]
 
 
-def sample_superquadric(sq: Superquadric, n: int, rng: np.random.Generator) -> np.ndarray:
-    """n points spread evenly over the superquadric's surface, palm frame (n,3)."""
-    verts, faces = superquadric_mesh(sq)
+def sample_superquadric(sq: Superquadric, n: int, rng: np.random.Generator, fine: bool = True) -> np.ndarray:
+    """n points spread evenly over the superquadric's surface, palm frame (n,3) (`fine=False`: a coarser mesh)."""
+    verts, faces = superquadric_mesh(sq) if fine else superquadric_mesh(sq, 20, 40)
     q = sample_triangles(verts, faces, n, rng)
     return sq.to_palm(project_to_surface(sq, q))
 
