@@ -333,6 +333,47 @@ def _binary(op: str, node: Node, fa: Any, fb: Any, np: Any) -> Any:
     return power
 
 
+def _compile_value(node: Node, np: Any, table: dict[str, Any]) -> Compiled:
+    """Compile a tree to value-only closures x -> f(x) (constants folded): the coupling value path,
+    which has no use for derivatives (the forward-mode closures cost about twice as much)."""
+    op = node.op
+    if op == "num":
+        return float(node.args[0])
+    if op == "var":
+        return lambda x: x
+    if op == "neg":
+        a = _compile_value(node.args[0], np, table)
+        return -a if not callable(a) else (lambda x: -a(x))
+    if op == "call":
+        name = node.args[0]
+        if name in BINARY_FUNCTIONS:
+            a, b = (_compile_value(node.args[k], np, table) for k in (1, 2))
+            if not callable(a) and not callable(b):
+                return float(min(a, b) if name == "min" else max(a, b))
+            fa = a if callable(a) else (lambda x, c=a: c)
+            fb = b if callable(b) else (lambda x, c=b: c)
+            pick = np.minimum if name == "min" else np.maximum
+            return lambda x: pick(fa(x), fb(x))
+        f = table[name]
+        u = _compile_value(node.args[1], np, table)
+        if not callable(u):
+            return float(f(np.float64(u))[0])
+        return lambda x: f(u(x))[0]
+    a = _compile_value(node.args[0], np, table)
+    b = _compile_value(node.args[1], np, table)
+    if not callable(a) and not callable(b):
+        return float(_compile(node, np, table))
+    fa = a if callable(a) else (lambda x, c=a: c)
+    fb = b if callable(b) else (lambda x, c=b: c)
+    k = _small_int(node.args[1]) if op == "pow" else None
+    if k is not None:
+        return lambda x: _ipow(fa(x), k)
+    ops = {"add": lambda p, q: p + q, "sub": lambda p, q: p - q, "mul": lambda p, q: p * q,
+           "div": lambda p, q: p / q, "pow": np.power}
+    fn = ops[op]
+    return lambda x: fn(fa(x), fb(x))
+
+
 @dataclass(frozen=True)
 class Expression:
     """A validated coupling expression: call `value_and_derivative(x)` with a numpy array."""
@@ -367,5 +408,15 @@ class Expression:
                 np.broadcast_to(np.asarray(d, dtype=float), xa.shape).copy())
 
     def __call__(self, x: Any) -> Any:
-        """Evaluate the value only."""
-        return self.value_and_derivative(x)[0]
+        """Evaluate the value only (value-only closures: no derivative is computed)."""
+        import numpy as np
+
+        xa = np.asarray(x, dtype=float)
+        fn = self.__dict__.get("_value")
+        if fn is None:
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+                fn = _compile_value(self.tree, np, _unary_table(np))
+            object.__setattr__(self, "_value", fn)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            v = fn(xa) if callable(fn) else fn
+        return np.broadcast_to(np.asarray(v, dtype=float), xa.shape).copy()

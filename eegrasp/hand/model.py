@@ -308,8 +308,8 @@ class Hand:
                 continue
             src = self.joint_index[j.mimic.joint]
             x = q[:, src]
-            if j.mimic.expression is not None:
-                v, d = j.mimic.expression.value_and_derivative(x)
+            if j.mimic.expression is not None:  # the value path skips the derivative (about half the cost)
+                v, d = j.mimic.expression.value_and_derivative(x) if T is not None else (j.mimic.expression(x), x)
                 clamp = True
             else:
                 v = j.mimic.multiplier * x + j.mimic.offset
@@ -317,9 +317,9 @@ class Hand:
                 clamp = clamp_linear
             if clamp:
                 lo, hi = self._limits(j)
-                inside = (v >= lo) & (v <= hi)
+                if T is not None:
+                    d = np.where((v >= lo) & (v <= hi), d, 0.0)
                 v = np.clip(v, lo, hi)
-                d = np.where(inside, d, 0.0)
             q[:, i] = v
             if T is not None:
                 T[:, i, :] = d[:, None] * T[:, src, :]

@@ -194,6 +194,7 @@ class Planner:
 
     settings: PlanSettings = field(default_factory=PlanSettings)
     _solver: ForceSolver | None = None
+    explain: bool = True  # False: a failed force problem skips the friction-needed bisection (pose search)
 
     def solver(self) -> ForceSolver:
         """The force-distribution solver for these settings (created once)."""
@@ -366,7 +367,9 @@ def _infeasible_reason(pl: Planner, s: PlanSettings, g: _Grasp, c: _Chosen) -> s
     """Why no admissible forces balance the load, with the friction that would (when friction is it)."""
     why = (f"no admissible contact forces balance the load: residual {g.forces.residual:.3g} "
            f"(friction cones, f_n ≥ {s.min_normal_force:g} N, torque and headroom limits)")
-    need = friction_needed(pl.solver(), g.data)
+    need = friction_needed(pl.solver(), g.data) if pl.explain else None
+    if not pl.explain:
+        return why
     if need is not None:
         return why + f"; these contacts would need friction μ ≥ {need:.3g} (profile: {min(c.friction):g})"
     if len(c.fingers) == 2 and not s.soft:

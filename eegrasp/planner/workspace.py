@@ -103,8 +103,30 @@ def fingertip_workspaces(
 
     Fingers whose actuator sets do not overlap are swept together in one FK batch: a finger's
     planning point depends only on its own actuators, so each finger's points are those of its own
-    sweep with every other actuator open (which is what each `Workspace.qa` records).
+    sweep with every other actuator open (which is what each `Workspace.qa` records). The result
+    depends only on (hand, n, seed): it is computed once and reused (read-only arrays) — the planner
+    of a pose search calls this for every candidate.
     """
+    key = (id(hand), n, seed)
+    hit = _WORKSPACES.get(key)
+    if palm_pose is None and hit is not None and hit[0] is hand:
+        return hit[1]
+    out = _sample_workspaces(hand, n, seed, palm_pose)
+    if palm_pose is None:  # pure in (hand, n, seed): keep the last few, read-only
+        for w in out:
+            w.qa.setflags(write=False)
+            w.points.setflags(write=False)
+        if len(_WORKSPACES) >= 8:
+            _WORKSPACES.clear()
+        _WORKSPACES[key] = (hand, out)
+    return out
+
+
+_WORKSPACES: dict[tuple[int, int, int], tuple[Any, tuple[Workspace, ...]]] = {}
+
+
+def _sample_workspaces(hand: Any, n: int, seed: int, palm_pose: np.ndarray | None) -> tuple[Workspace, ...]:
+    """The sampling behind `fingertip_workspaces` (one FK batch per group of disjoint fingers)."""
     fingers = [f for f in hand.fingers if len(f.actuator_ids) > 0]
     qa_of = {f.name: finger_samples(hand, tuple(int(i) for i in f.actuator_ids), n, seed + k)
              for k, f in enumerate(fingers)}

@@ -89,7 +89,7 @@ def make_context(hand: Any, columns: tuple[PrimitiveColumn, ...], sq: Superquadr
     R = np.asarray(sq.rotation, float)
     w = np.asarray(wrench, float)
     w_obj = np.concatenate([R.T @ w[:3], R.T @ w[3:]])
-    return Context(hand, tuple(columns), cache, shape, sq.name, w_obj, Planner(settings.plan))
+    return Context(hand, tuple(columns), cache, shape, sq.name, w_obj, Planner(settings.plan, explain=False))
 
 
 def _block(ctx: Context, sq: Superquadric, s: SearchSettings, lo: int, hi: int) -> Candidates:
