@@ -44,13 +44,14 @@ TrustXacroOpt = Annotated[
 
 
 def hand_columns(hand: Any, primitives: Path | None) -> Any:
-    """The primitive columns of `plan` and `search`: read from --primitives, else extracted from the hand."""
+    """The primitive columns of `plan` and `search`: read from --primitives, else extracted from the hand
+    (cached by the hand's content: eegrasp/primitives/cache.py)."""
     from eegrasp.planner.pipeline import primitive_columns
 
     if primitives is not None:
         from eegrasp.primitives import load_primitives
 
         return primitive_columns(load_primitives(primitives, hand).available, hand.n_actuators, primitives)
-    from eegrasp.primitives import extract_primitives
+    from eegrasp.primitives.cache import cached_primitives
 
-    return primitive_columns(extract_primitives(hand).available, hand.n_actuators, "extracted primitives")
+    return primitive_columns(cached_primitives(hand).available, hand.n_actuators, "extracted primitives")

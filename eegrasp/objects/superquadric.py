@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import beta as _beta
 
 _TINY = 1e-300  # floor on |x|/a, |y|/a, |z|/a before taking logs (coordinate planes)
 
@@ -190,8 +189,10 @@ class Superquadric:
     # ----------------------------------------------------------- integrals
     def volume(self) -> float:
         """Closed-form volume 2·a1a2a3·ε1ε2·B(ε1/2 + 1, ε1)·B(ε2/2, ε2/2) (Jaklič et al.), in m³."""
+        from scipy.special import beta  # lazy: scipy.special costs ~40 ms of every command's start-up
+
         e1, e2 = (float(v) for v in self.eps)
-        return float(2.0 * np.prod(self.a) * e1 * e2 * _beta(e1 / 2 + 1, e1) * _beta(e2 / 2, e2 / 2))
+        return float(2.0 * np.prod(self.a) * e1 * e2 * beta(e1 / 2 + 1, e1) * beta(e2 / 2, e2 / 2))
 
     def support(self, u_palm: np.ndarray) -> np.ndarray:
         """Support function h(u) = max over the solid of u·(x − centre) for palm directions u (N,3).
