@@ -1,0 +1,150 @@
+"""Pose-search speed: screen rate, force-closure grasps per second, first grasp, the ratio to a loop of
+`Planner` over the same candidates, the per-stage split, --workers 2, `eegrasp search`/`plan` end to end,
+and the two micro-costs the search fixed (BLAS threads on small products, the couplings' value path).
+
+Run: `PYTHONPATH=. python benchmarks/bench_search.py [--budget N] [--quick]`. Prints figures (wall and CPU
+seconds: on a shared machine CPU time is the steadier one); asserts nothing. Targets (one core,
+HERI II): ≥ 2,000 poses screened/s, ≥ 20 force-closure grasps/s, first grasp ≤ 0.5 s, `search --top 10`
+≤ 3 s end to end, ≥ 10× the Planner loop, `plan` ≤ 0.5 s end to end.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI does (measured below)
+
+import argparse
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from eegrasp.hand import load_hand  # noqa: E402
+from eegrasp.objects.io import load_object  # noqa: E402
+from eegrasp.planner.pipeline import primitive_columns  # noqa: E402
+from eegrasp.primitives.cache import cached_primitives  # noqa: E402
+from eegrasp.search import SearchSettings, search  # noqa: E402
+from eegrasp.search.candidates import Space, surface_candidates  # noqa: E402
+from eegrasp.search.evaluate import GRASP, category, plan_at  # noqa: E402
+from eegrasp.search.run import make_context  # noqa: E402
+from eegrasp.search.screen import screen  # noqa: E402
+
+PAPER = ("object01", "object02", "object03")
+
+
+def clocks() -> tuple[float, float]:
+    """(wall, CPU of this process) now."""
+    return time.perf_counter(), time.process_time()
+
+
+def screen_rate(ctx, n: int) -> tuple[float, float]:
+    """Candidates screened per second (wall, CPU) over n candidates."""
+    c = ctx.cache
+    cand = surface_candidates(ctx.shape, c.axis, c.centre, c.reach, 0, n, Space())
+    screen(c, ctx.shape, cand, 0.003)  # warm-up
+    w, p = clocks()
+    screen(c, ctx.shape, cand, 0.003)
+    w2, p2 = clocks()
+    return n / (w2 - w), n / (p2 - p)
+
+
+def loop_ratio(hand, cols, spec, n: int) -> dict[str, float]:
+    """Planner over every one of the first n candidates vs the search (screen + planner on survivors)."""
+    s = SearchSettings(budget=n, top=1, perturbations=0)
+    ctx = make_context(hand, cols, spec.superquadric, spec.external_wrench(), s)
+    cand = surface_candidates(ctx.shape, ctx.cache.axis, ctx.cache.centre, ctx.cache.reach, 0, n, Space())
+    w, p = clocks()
+    found = sum(category(plan_at(ctx, R, pos)) == GRASP for R, pos in zip(cand.rotation, cand.position, strict=True))
+    w2, p2 = clocks()
+    res = search(hand, cols, spec.superquadric, spec.external_wrench(), s)
+    t = res.summary["time_s"]
+    fast = t["screen"] + t["plan"] + t["candidates"] + t["hand_cache"]
+    return {"loop_s": w2 - w, "loop_cpu_s": p2 - p, "loop_found": found, "search_s": fast,
+            "search_found": res.summary["grasps_found"], "ratio": (w2 - w) / fast}
+
+
+def cli(args: list[str]) -> tuple[float, float]:
+    """(wall, CPU of the child) of one `python -m eegrasp ARGS` run."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    env.pop("OPENBLAS_NUM_THREADS", None)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "eegrasp", *args], cwd=REPO, env=env, capture_output=True, check=True)
+    w2 = time.perf_counter()
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return w2 - w, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def micro() -> None:
+    """(N, 3) @ (3, 3) with the default BLAS threads vs one; coupling value path vs value+derivative."""
+    code = ("import numpy as np, time; a = np.random.rand(250000, 3); R = np.eye(3); a @ R; t = time.perf_counter()\n"
+            "for _ in range(20): a @ R\nprint((time.perf_counter() - t) / 20 * 1e3)")
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    many = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout)
+    one = float(subprocess.run([sys.executable, "-c", code], env=dict(env, OPENBLAS_NUM_THREADS="1"),
+                               capture_output=True, text=True).stdout)
+    print(f"(250000,3)@(3,3): default BLAS threads {many:.2f} ms, one thread {one:.2f} ms ({many / one:.1f}x)")
+    hand = load_hand(REPO / "profiles/heri_ii.yaml")
+    qa = np.random.default_rng(0).uniform(hand.actuator_lower, hand.actuator_upper, size=(120, 4))
+    for wd, name in ((True, "value + derivative"), (False, "value only")):
+        t = time.perf_counter()
+        for _ in range(100):
+            hand._couple(qa, wd)
+        print(f"HERI II couplings, 120 configurations, {name}: {(time.perf_counter() - t) * 10:.2f} ms")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--budget", type=int, default=2000)
+    ap.add_argument("--quick", action="store_true", help="skip the Planner loop and the CLI runs")
+    a = ap.parse_args()
+    hand = load_hand(REPO / "profiles/heri_ii.yaml")
+    cols = primitive_columns(cached_primitives(hand).available, hand.n_actuators)
+    for name in PAPER:
+        spec = load_object(REPO / f"objects/{name}.yaml")
+        s = SearchSettings(budget=a.budget)
+        ctx = make_context(hand, cols, spec.superquadric, spec.external_wrench(), s)
+        sw, sp = screen_rate(ctx, 4096)
+        w, p = clocks()
+        res = search(hand, cols, spec.superquadric, spec.external_wrench(), s)
+        w2, p2 = clocks()
+        sm = res.summary
+        per_s = sm["grasps_found"] / max(sm["time_s"]["screen"] + sm["time_s"]["plan"], 1e-9)
+        print(f"{name}: screened {sw:,.0f}/s wall, {sp:,.0f}/s CPU; search budget {a.budget}: "
+              f"{sm['grasps_found']} FC grasps, {per_s:.1f}/s (screen+plan), "
+              f"first at {sm['rates']['first_grasp_s']} s; "
+              f"{w2 - w:.2f} s wall / {p2 - p:.2f} s CPU; stages {sm['time_s']}; rejected {sm['rejected']}")
+        if res.grasps:
+            g = res.grasps[0]
+            print(f"   best: ε {g.result.margin:.4f}, P(FC) {g.robust.fc_probability:.2f}, "
+                  f"ε_q25 {g.robust.epsilon_q25:.4f}")
+    o1 = load_object(REPO / "objects/object01.yaml")
+    w = time.perf_counter()
+    r1 = search(hand, cols, o1.superquadric, o1.external_wrench(), SearchSettings(budget=a.budget, workers=1))
+    w1 = time.perf_counter()
+    r2 = search(hand, cols, o1.superquadric, o1.external_wrench(), SearchSettings(budget=a.budget, workers=2))
+    w2 = time.perf_counter()
+    same = [g.candidate for g in r1.grasps] == [g.candidate for g in r2.grasps]
+    print(f"object01 --workers 1: {w1 - w:.2f} s; --workers 2: {w2 - w1:.2f} s ({(w1 - w) / (w2 - w1):.2f}x); "
+          f"same grasps: {same}")
+    micro()
+    if a.quick:
+        return
+    print("Planner loop vs search, object01, 600 candidates:", loop_ratio(hand, cols, load_object(
+        REPO / "objects/object01.yaml"), 600))
+    for args in (["search", "profiles/heri_ii.yaml", "objects/object01.yaml", "--top", "10"],
+                 ["plan", "profiles/heri_ii.yaml", "objects/object01.yaml"]):
+        runs = [cli(args) for _ in range(3)]
+        print(f"eegrasp {' '.join(args)}: wall {min(r[0] for r in runs):.2f} s, CPU {min(r[1] for r in runs):.2f} s "
+              "(best of 3, primitives cache warm)")
+
+
+if __name__ == "__main__":
+    main()
