@@ -46,6 +46,14 @@ class Context:
         return np.concatenate([R @ w[:3], R @ w[3:]])
 
 
+def screen_block(ctx: Context, cand: Candidates) -> Any:
+    """The screen with the planner's contact model: pad (first touch of any solid, whole-hand clearance)
+    or the planning frame (fingertip points, penetration beyond the gap)."""
+    s = ctx.planner.settings
+    pad = getattr(s, "contact_point", "frame") == "pad"
+    return screen(ctx.cache, ctx.shape, cand, s.gap, pad=pad, clearance=getattr(s, "clearance", None))
+
+
 def category(result: PlanResult) -> str:
     """The outcome category of a plan (see the module docstring)."""
     if result.penetrating:
@@ -55,6 +63,8 @@ def category(result: PlanResult) -> str:
     why = result.reason or ""
     if "the opposing finger" in why:
         return "opposing_finger_misses"
+    if "inside the object at the pre-grasp" in why:  # the pad model's whole-hand clearance rule
+        return "collision"
     if "a grasp needs two contact regions" in why:
         return "fewer_than_2_contacts"
     if "not in force closure" in why:
@@ -111,7 +121,7 @@ def robust_many(ctx: Context, seed: int, k: int, noise: tuple[float, float], ind
         Rk = dR @ Ri
         pk = pi + dt
         cand = Candidates(np.arange(k), Rk, pk, np.arange(k), np.full(k, np.nan))
-        code = screen(ctx.cache, ctx.shape, cand, ctx.planner.settings.gap).code
+        code = screen_block(ctx, cand).code
         eps = np.zeros(k)
         for j in np.flatnonzero(code == PASS):
             res = plan_at(ctx, Rk[j], pk[j])

@@ -38,6 +38,7 @@ class HandCache:
     axis: np.ndarray  # (3,) unit approach axis (palm origin → grasp centre)
     reach: float  # largest distance of a workspace point from the grasp centre (m)
     closing: tuple[np.ndarray, ...]  # per finger (n, Lf, 3): its other links' samples along its sweep
+    solids: tuple[np.ndarray, ...]  # per finger (n, Ls, 3): samples of every link it moves, tip included
 
     @property
     def fingers(self) -> tuple[str, ...]:
@@ -65,18 +66,21 @@ def build_hand_cache(hand: Any, samples: int, seed: int) -> HandCache:
     norm = float(np.linalg.norm(centre))
     axis = centre / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
     reach = float(np.max(np.linalg.norm(flat - centre, axis=1))) if len(flat) else 0.0
-    closing = tuple(_closing_points(hand, w, lnames, local, np.asarray(owner, dtype=int)) for w in ws)
-    return HandCache(ws, sweep, single, actuator, opposing, pts, np.asarray(owner, dtype=int), tuple(lnames),
-                     centre, axis, reach, closing)
+    own = np.asarray(owner, dtype=int)
+    closing = tuple(_closing_points(hand, w, lnames, local, own, with_tip=False) for w in ws)
+    solids = tuple(_closing_points(hand, w, lnames, local, own, with_tip=True) for w in ws)
+    return HandCache(ws, sweep, single, actuator, opposing, pts, own, tuple(lnames), centre, axis, reach,
+                     closing, solids)
 
 
 def _closing_points(hand: Any, ws: Workspace, names: tuple[str, ...], local: np.ndarray,
-                    owner: np.ndarray) -> np.ndarray:
-    """(n, Lf, 3): collision samples of the links a finger's actuators move (its tip and contact link
-    excepted, as the planner's penetration rule does) at every configuration of its sweep."""
+                    owner: np.ndarray, with_tip: bool) -> np.ndarray:
+    """(n, Lf, 3): collision samples of the links a finger's actuators move at every configuration of
+    its sweep; without its tip and contact link (as the point-contact penetration rule) unless `with_tip`."""
     finger = next(f for f in hand.fingers if f.name == ws.finger)
     moving = {link for i in ws.actuator_ids for link in _moved_links(hand, int(i))}
-    moving -= {finger.tip, finger.contact_link}
+    if not with_tip:
+        moving -= {finger.tip, finger.contact_link}
     keep = [k for k, n in enumerate(names) if n in moving]
     rows = np.isin(owner, keep)
     if not rows.any():

@@ -30,10 +30,11 @@ from eegrasp.search.evaluate import (
     Robust,
     plan_many,
     robust_many,
+    screen_block,
 )
 from eegrasp.search.handcache import build_hand_cache
 from eegrasp.search.pool import Pool
-from eegrasp.search.screen import SCREEN_REASONS, deepest_per_approach, screen
+from eegrasp.search.screen import SCREEN_REASONS, deepest_per_approach
 
 ROBUST_METRIC = ("robust: fraction of K perturbed poses (object shifted N(0, sigma_mm) per axis and turned "
                  "N(0, sigma_deg) about a uniform axis through its centre) that still give a force-closure "
@@ -127,7 +128,7 @@ class _Run:
 def _screen_and_plan(run: _Run, ctx: Context, pool: Pool, cand: Candidates) -> None:
     """Screen one block, plan its survivors (in the pool), record every outcome."""
     t = time.perf_counter()
-    sc = screen(ctx.cache, ctx.shape, cand, ctx.planner.settings.gap)
+    sc = screen_block(ctx, cand)
     run.tried += len(cand)
     for code, name in SCREEN_REASONS.items():
         run.rejected[name] += int(np.count_nonzero(sc.code == code))

@@ -92,8 +92,38 @@ def _closing_collision(cache: HandCache, shape: Superquadric, R: np.ndarray, p: 
     return hit
 
 
-def screen(cache: HandCache, shape: Superquadric, cand: Candidates, gap: float) -> Screen:
-    """Screen every candidate (shape at the identity pose: its frame is the object frame)."""
+PAD_STEP = 6  # pad model: every 6th sweep sample of a finger's solids is screened
+PAD_MARGIN = 0.002  # m: a solid sample this close counts as touching (the samples are sparse)
+
+
+def _solid_reach(cache: HandCache, shape: Superquadric, R: np.ndarray, p: np.ndarray, reach: np.ndarray,
+                 stroke: np.ndarray) -> None:
+    """Pad model: a finger whose fingertip sweep misses may still touch with another of its solids (a
+    phalanx): coarse samples of every solid it moves, along its sweep (in place on reach and stroke)."""
+    for f, pts in enumerate(cache.solids):
+        rows = np.flatnonzero(~reach[:, f])
+        if pts.shape[1] == 0 or len(rows) == 0 or not cache.single[f]:
+            continue
+        ks = np.unique(np.r_[np.arange(0, pts.shape[0], PAD_STEP), pts.shape[0] - 1])
+        sub = pts[ks].reshape(-1, 3)  # (K·L, 3)
+        d = shape.radial_distance(_object_frame(sub, R[rows], p[rows]).reshape(-1, 3))
+        dmin = d.reshape(len(rows), len(ks), -1).min(axis=2)  # (r, K)
+        touch = dmin <= PAD_MARGIN
+        hit = touch.any(axis=1) & (dmin[:, 0] > -PAD_MARGIN)  # reached from outside the object
+        first = np.argmax(touch, axis=1)
+        reach[rows[hit], f] = True
+        stroke[rows[hit], f] = ks[first[hit]] / (pts.shape[0] - 1)
+
+
+def screen(cache: HandCache, shape: Superquadric, cand: Candidates, gap: float, pad: bool = False,
+           clearance: float | None = None) -> Screen:
+    """Screen every candidate (shape at the identity pose: its frame is the object frame).
+
+    `pad`: the planner's pad model (fingers stop at the first touch of any of their solids; no link
+    deeper than `clearance` at the pre-grasp): fingers may reach with any solid, a finger's own links
+    are never a collision, and the open hand must be clear within `clearance` instead of the gap.
+    """
+    tol = gap if clearance is None or not pad else clearance
     C = len(cand)
     code = np.zeros(C, dtype=np.int8)
     reaching = np.zeros(C, dtype=int)
@@ -106,6 +136,8 @@ def screen(cache: HandCache, shape: Superquadric, cand: Candidates, gap: float) 
         if F:
             d = shape.radial_distance(_object_frame(flat, R, p).reshape(-1, 3)).reshape(m, F, n)
             reach, stroke = _regions(cache, d, gap)
+            if pad:
+                _solid_reach(cache, shape, R, p, reach, stroke)
         else:
             reach, stroke = np.zeros((m, 0), dtype=bool), np.zeros((m, 0))
         cnt = reach.sum(axis=1)
@@ -115,10 +147,10 @@ def screen(cache: HandCache, shape: Superquadric, cand: Candidates, gap: float) 
         live = np.flatnonzero(c == PASS)
         if len(live) and len(cache.link_points):
             dl = shape.radial_distance(_object_frame(cache.link_points, R[live], p[live]).reshape(-1, 3))
-            hit = dl.reshape(len(live), -1).min(axis=1) < -gap
+            hit = dl.reshape(len(live), -1).min(axis=1) < -tol
             c[live[hit]] = COLLISION
         live = np.flatnonzero(c == PASS)
-        if len(live):
+        if len(live) and not pad:
             hit = _closing_collision(cache, shape, R[live], p[live], reach[live], stroke[live], gap)
             c[live[hit]] = COLLISION
         code[sl] = c

@@ -2,7 +2,8 @@
 
 The document is read back through simulate's own plan reader (so what is validated is what is
 printed), simulated with the default hold test, and gains `simulation`: held, held under gravity,
-the object's displacement and rotation. The summary gets the held fraction.
+the object's largest displacement and rotation. The grasps that held are printed first (each group
+keeps its robust rank, `search.rank`); the summary gets the held fraction of the validated grasps.
 """
 
 from __future__ import annotations
@@ -29,8 +30,10 @@ def validate_documents(docs: list[dict[str, Any]], profile: Path, srdf: Path | N
         report, _ = simulate_plan(plan, hand, profile, SimulateOptions())
         doc["simulation"] = verdict(report)
         held += bool(report["held"])
+    docs.sort(key=lambda d: not d["simulation"]["held"])  # stable: held grasps first, each group in rank order
     summary["validation"] = {"validated": len(docs), "held": held,
-                             "held_fraction": round(held / len(docs), 4) if docs else None}
+                             "held_fraction": round(held / len(docs), 4) if docs else None,
+                             "order": "held grasps first, then the rest; each group in robust rank order"}
     summary["time_s"]["validate"] = round(time.perf_counter() - t, 4)
 
 
