@@ -122,10 +122,10 @@ def fingertip_workspaces(
     return out
 
 
-_WORKSPACES: dict[tuple[int, int, int], tuple[Any, tuple[Workspace, ...]]] = {}
+_WORKSPACES: dict[tuple[int, int, int], tuple[Hand, tuple[Workspace, ...]]] = {}
 
 
-def _sample_workspaces(hand: Any, n: int, seed: int, palm_pose: np.ndarray | None) -> tuple[Workspace, ...]:
+def _sample_workspaces(hand: Hand, n: int, seed: int, palm_pose: np.ndarray | None) -> tuple[Workspace, ...]:
     """The sampling behind `fingertip_workspaces` (one FK batch per group of disjoint fingers)."""
     fingers = [f for f in hand.fingers if len(f.actuator_ids) > 0]
     qa_of = {f.name: finger_samples(hand, tuple(int(i) for i in f.actuator_ids), n, seed + k)
