@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from eegrasp.hand import load_hand
 from tests.conftest import OBJECTS, REPO, run_cli
 from tests.test_hand_infer import ALLEGRO, BARRETT, dex_or_skip
 
@@ -92,10 +93,9 @@ def test_init_profile_round_trip(tmp_path: Path) -> None:
     s = json.loads(r.stdout)
     assert s["opposing_finger"] == "link_15.0_tip" and s["inferred"] == [] and s["warnings"] == []
     assert s["hand_data"]["stiffness"] and s["hand_data"]["friction"]
-    r2 = run_cli("check", str(ALLEGRO), "--json")
-    plain = json.loads(r2.stdout)
-    assert [a["stiffness"] for a in s["actuators"]] == pytest.approx([a["stiffness"] for a in plain["actuators"]],
-                                                                      rel=1e-5)
+    plain = load_hand(ALLEGRO, collision=False)
+    assert plain.data.stiffness is not None
+    assert [a["stiffness"] for a in s["actuators"]] == pytest.approx(list(plain.data.stiffness), rel=1e-5)
     r = run_cli("plan", str(prof), str(OBJECTS / "sphere_allegro.yaml"), cwd=REPO)
     assert r.returncode == 0 and json.loads(r.stdout)["status"] == "ok", r.stderr
     assert "estimated" not in r.stderr and "inferred" not in r.stderr
@@ -104,4 +104,4 @@ def test_init_profile_round_trip(tmp_path: Path) -> None:
     r = run_cli("init", str(ALLEGRO), "-o", str(prof))
     assert r.returncode == 2 and "already exists" in r.stderr and prof.read_text() == before
     r = run_cli("init", str(prof))
-    assert r.returncode == 2 and "already a profile" in r.stderr
+    assert r.returncode == 2 and "already a profile" in r.stderr and r.stderr.count("\n") == 1
