@@ -17,6 +17,7 @@ import pytest
 from eegrasp.hand import load_hand
 from eegrasp.objects.io import load_object
 from eegrasp.objects.superquadric import Superquadric
+from eegrasp.plan import Plan
 from eegrasp.planner.pipeline import PlanSettings, PrimitiveColumn, check_hand
 from eegrasp.search import SearchSettings, search
 from eegrasp.search.candidates import Space
@@ -179,6 +180,8 @@ def test_documents_round_trip_through_send_and_simulate_readers(heri, tmp_path):
         assert np.allclose(sim.position, doc["object"]["position"]) and sim.final.shape == (4,)
         sent = validate_plan("p.json", line.encode(), max_vel=1.0)
         assert sent is not None
+        typed = Plan.parse("p.json", line)  # the typed reader: every field checked
+        assert typed.status == "ok" and np.allclose(typed.object.position, doc["object"]["position"])
 
 
 def test_same_bytes_whatever_the_workers(heri):

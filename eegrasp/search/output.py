@@ -16,10 +16,16 @@ import numpy as np
 
 from eegrasp import rotations
 from eegrasp.jsonio import dumps
-from eegrasp.plan import _num, plan_document
+from eegrasp.plan import Plan
 from eegrasp.search.run import ROBUST_METRIC, Grasp, SearchSettings
 
 SUMMARY_SCHEMA = "eegrasp/search-summary@1"
+
+
+def _num(x: float) -> float:
+    """A search figure rounded to 12 significant digits, as the plan's numbers are."""
+    r = float(f"{float(x):.12g}")
+    return 0.0 if r == 0.0 else r
 
 
 def spec_at(spec: Any, grasp: Grasp) -> Any:
@@ -33,7 +39,8 @@ def spec_at(spec: Any, grasp: Grasp) -> Any:
 def grasp_document(grasp: Grasp, rank: int, hand: Any, profile: str, digest: str, spec: Any,
                    settings: SearchSettings) -> dict[str, Any]:
     """The plan document of one ranked grasp, with its `search` record."""
-    doc = plan_document(grasp.result, hand, profile, digest, spec_at(spec, grasp), settings.plan, timing=False)
+    plan = Plan.from_result(grasp.result, hand, profile, digest, spec_at(spec, grasp), settings.plan, timing=False)
+    doc = plan.to_dict()
     r = grasp.robust
     doc["search"] = {
         "rank": rank,
