@@ -100,11 +100,41 @@ def micro() -> None:
         print(f"HERI II couplings, 120 configurations, {name}: {(time.perf_counter() - t) * 10:.2f} ms")
 
 
+def held_sweep(budget: int, top: int) -> None:
+    """`eegrasp search HERI II OBJECT --validate` on every shipped object: the held fraction of the top K."""
+    from eegrasp.cli.search import _closing_line
+
+    total = held = 0
+    for obj in sorted((REPO / "objects").glob("*.yaml")):
+        out = Path("/tmp") / f"bench_search_{obj.stem}.json"
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        w = time.perf_counter()
+        r = subprocess.run([sys.executable, "-m", "eegrasp", "search", "profiles/heri_ii.yaml", str(obj), "--budget",
+                            str(budget), "--top", str(top), "--validate", "--summary", str(out)], cwd=REPO, env=env,
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            print(f"{obj.stem}: exit {r.returncode}: {r.stderr.strip()[-200:]}")
+            continue
+        import json
+
+        sm = json.loads(out.read_text())
+        v = sm.get("validation", {})
+        total += v.get("validated", 0)
+        held += v.get("held", 0)
+        print(f"{obj.stem}: {time.perf_counter() - w:.1f} s: {_closing_line(sm)}")
+    print(f"held in MuJoCo: {held}/{total} of the top {top} over the shipped objects"
+          + (f" ({100 * held / total:.0f} %)" if total else ""))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--budget", type=int, default=2000)
     ap.add_argument("--quick", action="store_true", help="skip the Planner loop and the CLI runs")
+    ap.add_argument("--held", action="store_true", help="only: the held fraction of the top 10 in MuJoCo")
     a = ap.parse_args()
+    if a.held:
+        held_sweep(a.budget, 10)
+        return
     hand = load_hand(REPO / "profiles/heri_ii.yaml")
     cols = primitive_columns(cached_primitives(hand).available, hand.n_actuators)
     for name in PAPER:
