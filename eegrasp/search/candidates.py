@@ -12,10 +12,10 @@ the object ("back off until nothing touches") and the sweeps still reach it.
 
 Surface points: the six face centres (±a_k along the object axes, with rolls 0°, 90°, 180°, 270°)
 come first — the approaches a person tries first, and the ones where symmetric hands touch the object
-simultaneously — then points uniform in the superquadric's parameters (η, ω) with uniform rolls,
-from the seeded generator. `--approach-cone` keeps approaches within a cone around a direction.
+simultaneously — then surface points drawn area-weighted (uniform parameters (η, ω) crowd a box's
+edges) with uniform rolls, from the seeded generator. `--approach-cone` keeps approaches within a cone around a direction.
 The random approaches' line passes beside the hand's grasp centre by a random offset (uniform in
-a disc of 0.3 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
+a disc of 0.5 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
 the centre, and the hand's best grip is rarely exactly on its workspace centroid.
 
 Near mode (`--near MM,DEG`): the file's pose first, then random perturbations of it (translation
@@ -42,7 +42,7 @@ class Space:
     """The search space: how candidates are made (the CLI options, in SI units)."""
 
     depths: int = 12  # stand-offs per approach
-    lateral: float = 0.3  # random approaches: the line passes up to this × the hand's reach beside the grasp centre
+    lateral: float = 0.5  # random approaches: the line passes up to this × the hand's reach beside the grasp centre
     cone: float = np.pi  # rad: half-angle around `direction` (π: every approach)
     direction: np.ndarray | None = None  # object frame, the direction the hand moves (unit)
     near: tuple[float, float] | None = None  # (m, rad) around the file's pose
@@ -83,8 +83,7 @@ def _approach_pool(shape: Superquadric, rng: np.random.Generator, count: int, sp
     have = len(P)
     rounds = 0
     while have < count and rounds < 64:
-        eta = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, BATCH)
-        omega = rng.uniform(-np.pi, np.pi, BATCH)
+        eta, omega = _area_weighted(shape, rng, BATCH)
         roll = rng.uniform(0.0, 2.0 * np.pi, BATCH)
         sp = shape.surface_object(eta, omega)
         sn = shape.normals_object(sp)
@@ -109,6 +108,25 @@ def _lateral(axis: np.ndarray, count: int, radius: float, principal: int, seed: 
     off = (r * np.cos(th))[:, None] * e1 + (r * np.sin(th))[:, None] * e2
     off[:principal] = 0.0
     return off
+
+
+def _area_weighted(shape: Superquadric, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n surface parameters (η, ω) drawn with probability ∝ the surface area element |∂x/∂η × ∂x/∂ω|.
+
+    Uniform parameters crowd a box-like superquadric's edges and corners (ε = 0.1: most samples land
+    within a few degrees of an edge); weighting by area puts them on the faces, where a hand grasps.
+    Drawn from 4n uniform proposals (central differences for the area element).
+    """
+    m = 4 * n
+    eta = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, m)
+    omega = rng.uniform(-np.pi, np.pi, m)
+    h = 1e-4
+    de = shape.surface_object(eta + h, omega) - shape.surface_object(eta - h, omega)
+    do = shape.surface_object(eta, omega + h) - shape.surface_object(eta, omega - h)
+    area = np.linalg.norm(np.cross(de, do), axis=1)
+    area = np.where(np.isfinite(area), area, 0.0) + 1e-300
+    pick = rng.choice(m, size=n, replace=False, p=area / area.sum())
+    return eta[pick], omega[pick]
 
 
 def _in_cone(normals: np.ndarray, space: Space) -> np.ndarray:
