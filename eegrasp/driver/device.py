@@ -10,10 +10,14 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from eegrasp.driver import frames as hsp
 from eegrasp.driver import heri
 from eegrasp.driver.frames import Event, Fault, Mode, Msg, NakError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 TAU_S = heri.TAU_S
 MA_PER_RAD = heri.MA_PER_RAD  # K_p / R_M: 381.7 mA per rad of error
@@ -45,7 +49,7 @@ class DeviceConfig:
 class Device:
     """State machine and motor model of one emulated HERI II (1 kHz tick)."""
 
-    def __init__(self, cfg: DeviceConfig, rng) -> None:
+    def __init__(self, cfg: DeviceConfig, rng: np.random.Generator) -> None:
         self.cfg = cfg
         self.rng = rng
         self.pos = [float(cfg.initial.get(i, 0.0)) for i in range(4)]
@@ -93,7 +97,7 @@ class Device:
         self.fault_injected = False
         self._record("boot", boot_id=self.boot_id)
 
-    def _record(self, ev: str, **kw) -> None:
+    def _record(self, ev: str, **kw: Any) -> None:
         """Queue one log record for the emulator."""
         self.log.append({"ev": ev, "tick_ms": self.tick_ms, **kw})
 

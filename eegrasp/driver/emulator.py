@@ -19,6 +19,7 @@ import tty
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
 from typing import IO
 
 import numpy as np
@@ -180,7 +181,7 @@ def run_emulator(cfg: EmulatorConfig) -> None:
     sys.stdout.flush()
     emu._human(f"HERI II emulator ({cfg.device.model}) on {port}; stop with Ctrl-C")
 
-    def _term(signum, frame) -> None:
+    def _term(signum: int, frame: FrameType | None) -> None:
         emu._stop.set()
 
     signal.signal(signal.SIGTERM, _term)

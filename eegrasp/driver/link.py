@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from typing import Any
 
 import serial
 
@@ -99,7 +100,7 @@ class Link:
             self.lost = err
             raise err from None
 
-    def send(self, msg: int, payload: bytes = b"", seq: int | None = None, **fields) -> int:
+    def send(self, msg: int, payload: bytes = b"", seq: int | None = None, **fields: Any) -> int:
         """Frame and write one message (new seq unless given), and log it as `tx`."""
         if seq is None:
             seq = self.next_seq()

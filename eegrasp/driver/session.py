@@ -20,6 +20,7 @@ import traceback
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
 
 import numpy as np
 
@@ -261,7 +262,7 @@ class Session:
             )
             self.log.close()
 
-    def _on_sigint(self, signum, frame) -> None:
+    def _on_sigint(self, signum: int, frame: FrameType | None) -> None:
         """First Ctrl-C: stop cleanly (STOP, exit 130); second: quit at once."""
         self.interrupted += 1
         if self.interrupted > 1:

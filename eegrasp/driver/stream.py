@@ -8,9 +8,14 @@ through a given trajectory), so no sample overshoots its end points or the limit
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+#: the reference (n, 4) rad at times (n,) s of one piece of the motion
+Evaluator = Callable[[np.ndarray], np.ndarray]
+_Piece = tuple[str, float, float, Evaluator]  # name, t_begin, t_end, evaluator
 
 MIN_MOVE_S = 0.1  # shortest pregrasp→grasp→final move
 HOLD_S = 0.2  # planned hold segment (the stream ends once the device acknowledges one of it)
@@ -78,9 +83,9 @@ def min_jerk(s: np.ndarray) -> np.ndarray:
     return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def _pieces(start: np.ndarray, path: PlanPath, vmax: float, approach_vel: float):
+def _pieces(start: np.ndarray, path: PlanPath, vmax: float, approach_vel: float) -> tuple[list[_Piece], float]:
     """The motion as (name, t_begin, t_end, evaluator) pieces on one time line."""
-    pieces = []
+    pieces: list[_Piece] = []
     t = 0.0
     first = path.first
     ta = move_duration(start, first, approach_vel, t_min=0.0)
@@ -94,7 +99,7 @@ def _pieces(start: np.ndarray, path: PlanPath, vmax: float, approach_vel: float)
 
             f = PchipInterpolator(tt, path.traj_q, axis=0)
             t0 = t
-            pieces.append(("plan", t0, t0 + float(tt[-1]), lambda x, f=f, t0=t0: f(x - t0)))
+            pieces.append(("plan", t0, t0 + float(tt[-1]), _shifted(f, t0)))
             t += float(tt[-1])
     else:
         w = path.waypoints
@@ -106,7 +111,12 @@ def _pieces(start: np.ndarray, path: PlanPath, vmax: float, approach_vel: float)
     return pieces, t
 
 
-def _mj(a: np.ndarray, b: np.ndarray, t0: float, T: float):
+def _shifted(f: Evaluator, t0: float) -> Evaluator:
+    """The evaluator `f` started at t0 instead of 0."""
+    return lambda x: f(x - t0)
+
+
+def _mj(a: np.ndarray, b: np.ndarray, t0: float, T: float) -> Evaluator:
     """Evaluator of one minimum-jerk move starting at t0."""
     a = np.asarray(a, float)
     b = np.asarray(b, float)

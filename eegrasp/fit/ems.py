@@ -109,7 +109,9 @@ def _bounds(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lb, ub
 
 
-def _mstep(st: _State, P: np.ndarray, p: np.ndarray, steps: int, bounds) -> tuple[np.ndarray, np.ndarray, float]:
+def _mstep(
+    st: _State, P: np.ndarray, p: np.ndarray, steps: int, bounds: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, float]:
     """A few trust-region steps on Σ p d²; returns the parameters, the new reference rotation and the cost."""
     sw = np.sqrt(p)
 
@@ -151,7 +153,9 @@ def _candidates(x: np.ndarray, R: np.ndarray) -> list[tuple[np.ndarray, np.ndarr
     return out
 
 
-def _switch(st: _State, P: np.ndarray, p: np.ndarray, cost: float, settings: FitSettings, bounds) -> bool:
+def _switch(
+    st: _State, P: np.ndarray, p: np.ndarray, cost: float, settings: FitSettings, bounds: tuple[np.ndarray, np.ndarray]
+) -> bool:
     """S-step: try the candidates in order of their cost, keep the first that beats `cost`."""
     cands = _candidates(st.x, st.R_ref)
     costs = [float(np.sum(p * radial(np.clip(x, *bounds), P, R, normal=st.normal)[0] ** 2)) for x, R in cands]

@@ -14,12 +14,13 @@ from typing import TYPE_CHECKING
 
 from eegrasp.errors import InputError
 from eegrasp.hand.build import FingerSpec, RawJoint, RawLink, RawModel, RawShape, nearest
+from eegrasp.vec import Vec3, vec3
 
 if TYPE_CHECKING:
     from lxml.etree import _Element
 
 
-def parse_xml(text: str, file: object, what: str):  # -> lxml.etree._Element
+def parse_xml(text: str, file: object, what: str) -> _Element:
     """Parse XML safely (no entities, no network, bounded) or raise a one-line InputError."""
     from lxml import etree
 
@@ -36,7 +37,9 @@ def parse_xml(text: str, file: object, what: str):  # -> lxml.etree._Element
     return root
 
 
-def _floats(text: str | None, n: int, file: object, place: str, what: str, default: tuple[float, ...]):
+def _floats(
+    text: str | None, n: int, file: object, place: str, what: str, default: tuple[float, ...]
+) -> tuple[float, ...]:
     if text is None:
         return default
     parts = text.split()
@@ -51,7 +54,7 @@ def _floats(text: str | None, n: int, file: object, place: str, what: str, defau
     return vals
 
 
-def _float(el, attr: str, file: object, place: str) -> float | None:
+def _float(el: _Element, attr: str, file: object, place: str) -> float | None:
     v = el.get(attr)
     if v is None:
         return None
@@ -64,12 +67,12 @@ def _float(el, attr: str, file: object, place: str) -> float | None:
     return out
 
 
-def _origin(el, file: object, place: str):
+def _origin(el: _Element, file: object, place: str) -> tuple[Vec3, Vec3]:
     o = el.find("origin")
     if o is None:
         return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    return (_floats(o.get("xyz"), 3, file, place, "origin xyz", (0.0, 0.0, 0.0)),
-            _floats(o.get("rpy"), 3, file, place, "origin rpy", (0.0, 0.0, 0.0)))
+    return (vec3(_floats(o.get("xyz"), 3, file, place, "origin xyz", (0.0, 0.0, 0.0))),
+            vec3(_floats(o.get("rpy"), 3, file, place, "origin rpy", (0.0, 0.0, 0.0))))
 
 
 def _collision_shape(c: _Element, file: Path, sp: str) -> RawShape:
@@ -97,7 +100,7 @@ def _collision_shape(c: _Element, file: Path, sp: str) -> RawShape:
         uri = geo.get("filename")
         if not uri:
             raise InputError.at(file, sp, "mesh without filename", "add filename=…")
-        scale = _floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0))
+        scale = vec3(_floats(geo.get("scale"), 3, file, sp, "mesh scale", (1.0, 1.0, 1.0)))
         return RawShape("mesh", sp, xyz, rpy, uri=uri, scale=scale)
     raise InputError.at(file, sp, f"unknown geometry <{tag}>", "use box, cylinder, sphere, capsule or mesh")
 
@@ -126,7 +129,7 @@ def _raw_joint(el: _Element, file: Path) -> RawJoint:
         raise InputError.at(file, place, "joint needs <parent link=…> and <child link=…>", "add both")
     xyz, rpy = _origin(el, file, place)
     ax = el.find("axis")
-    axis = _floats(ax.get("xyz") if ax is not None else None, 3, file, place, "axis", (1.0, 0.0, 0.0))
+    axis = vec3(_floats(ax.get("xyz") if ax is not None else None, 3, file, place, "axis", (1.0, 0.0, 0.0)))
     lim = el.find("limit")
     lower = upper = vel = eff = None
     if lim is not None:
@@ -156,7 +159,7 @@ def urdf_to_raw(text: str, file: Path, packages: dict[str, Path], base_dir: Path
     """Read URDF text into a `RawModel` (collision elements only; visuals ignored)."""
     root = parse_xml(text, file, "URDF")
     if root.tag != "robot":
-        raise InputError.at(file, f"<{root.tag}>", "the root element is not <robot>", "give a URDF file")
+        raise InputError.at(file, f"<{root.tag!s}>", "the root element is not <robot>", "give a URDF file")
     links = [_raw_link(el, file) for el in root.findall("link")]
     joints = [_raw_joint(el, file) for el in root.findall("joint")]
     if not links:
