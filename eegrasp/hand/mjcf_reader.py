@@ -75,7 +75,7 @@ def _check_files(path: Path, base: Path, depth: int) -> None:
         sub = dirs["meshdir"] if el.tag in ("mesh", "skin") else (dirs["texturedir"] if el.tag == "texture" else None)
         ref = (base / sub / f) if sub else (asset_dir / f)
         if ref.is_file() and ref.stat().st_size > MAX_MESH_BYTES:
-            raise InputError.at(path, f"<{el.tag} file={f!r}>", f"{ref} is {ref.stat().st_size} bytes, over the "
+            raise InputError.at(path, f"<{el.tag!s} file={f!r}>", f"{ref} is {ref.stat().st_size} bytes, over the "
                                 f"{MAX_MESH_BYTES >> 20} MiB limit", "decimate or drop the asset")
 
 
