@@ -7,7 +7,9 @@ rotation, a centre within ±5 cm; 2,000 points spread evenly over the surface. N
 σ = 1 % or 5 % of the largest semi-axis on each coordinate. Outliers: a fraction of the 2,000
 points replaced by points uniform in the surface's bounding box doubled about its centre. Half view:
 the points a distant camera looking along a random direction v sees (n·v < 0), about half, drawn
-until there are 2,000. Error: the mean |radial distance| of 2,000 fresh true-surface points to the
+until there are 2,000. patch50 is EMS's own partial view (`randomPartialSuperquadrics.m`): the
+2,000 points nearest a random one of 4,000 surface points, a patch that is often less than a
+camera sees. Error: the mean |radial distance| of 2,000 fresh true-surface points to the
 fitted superquadric, ÷ the largest true semi-axis (so an equivalent re-parameterisation scores 0).
 Time: the CPU time of `recover` (`time.process_time`, one BLAS thread as `eegrasp` runs it): the
 machine is shared, and wall time under load measures the neighbours.
@@ -41,6 +43,7 @@ CASES = {
     "noise1+out20": dict(noise=0.01, outliers=0.2),
     "half": dict(half=True),
     "half+noise1": dict(half=True, noise=0.01),
+    "patch50": dict(patch=0.5),
 }
 
 
@@ -54,10 +57,17 @@ def random_sq(rng: np.random.Generator) -> Superquadric:
     )
 
 
-def make_cloud(sq: Superquadric, n: int, rng: np.random.Generator, noise=0.0, outliers=0.0, half=False) -> np.ndarray:
+def make_cloud(
+    sq: Superquadric, n: int, rng: np.random.Generator, noise=0.0, outliers=0.0, half=False, patch=0.0
+) -> np.ndarray:
     """The cloud of one trial."""
     n_in = round(n * (1 - outliers))
-    if half:
+    if patch:  # EMS's random partial view: the points nearest a random surface point
+        from scipy.spatial import cKDTree
+
+        full = sample_superquadric(sq, round(n_in / patch), rng)
+        pts = full[cKDTree(full).query(full[rng.integers(len(full))], k=n_in)[1]]
+    elif half:
         v = rng.normal(size=3)
         v /= np.linalg.norm(v)
         pts = np.empty((0, 3))

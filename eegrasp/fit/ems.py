@@ -46,6 +46,7 @@ class FitSettings:
     inner_steps: int = 4  # least_squares evaluations per M-step
     tol: float = 1e-3  # relative cost decrease below which the S-step runs / EM stops
     max_switch: int = 3
+    retry_outliers: float = 0.3  # above this outlier weight, the densest-half start is tried too
     max_candidates: int = 2  # candidates refined per S-step (the cheapest first)
     switch_every: int = 8  # run the S-step after this many iterations without one, converged or not
     adapt_outliers: bool = True  # re-estimate w in every M-step (else keep the prior)
@@ -200,34 +201,47 @@ def _em(
     return st, it, switches, ll
 
 
-def _starts(P: np.ndarray, settings: FitSettings) -> list[_State]:
-    """Initial states: principal axes of the densest half, and centres pushed back along the view.
-
-    Surface points crowd together, uniform outliers do not: the half of the points with the nearest
-    8th neighbour gives the start, which is what keeps 50 % outliers from steering it.
-    """
-    from scipy.spatial import cKDTree
-
-    kth = np.asarray(cKDTree(P).query(P, k=9)[0])[:, -1]
-    P = P[kth <= np.median(kth)]
+def _pca_start(P: np.ndarray, settings: FitSettings) -> _State:
+    """A start at the median of P: its principal axes, sizes twice the median |coordinate|, ε = (1, 1)."""
     c = np.median(P, axis=0)
-    C = np.cov((P - c).T)
-    _, vecs = np.linalg.eigh(C)
+    _, vecs = np.linalg.eigh(np.cov((P - c).T))
     R0 = vecs[:, ::-1].copy()
     if np.linalg.det(R0) < 0:
         R0[:, 2] *= -1
-    q = (P - c) @ R0
-    a0 = np.maximum(2.0 * np.median(np.abs(q), axis=0), 0.02)
-    starts = [
-        _State(np.concatenate([[1.0, 1.0], a0, [0, 0, 0], c]), R0, float(np.mean(a0) / 10) ** 2, settings.outlier_ratio)
-    ]
+    a0 = np.maximum(2.0 * np.median(np.abs((P - c) @ R0), axis=0), 0.02)
+    x0 = np.concatenate([[1.0, 1.0], a0, [0, 0, 0], c])
+    return _State(x0, R0, float(np.mean(a0) / 10) ** 2, settings.outlier_ratio)
+
+
+def _starts(P: np.ndarray, settings: FitSettings) -> list[_State]:
+    """Starts from the principal axes of all points and, when the cloud looks contaminated, of its densest half.
+
+    Surface points crowd together, uniform outliers do not: the half of the points with the nearest
+    8th neighbour gives a second start when its sizes (or centre) differ from the first by over
+    20 % (on a clean cloud the two agree); `recover` runs it when the first run calls more than
+    `retry_outliers` of the points outliers, which is what keeps 50 % outliers from steering the fit.
+    """
+    from scipy.spatial import cKDTree
+
+    full = _pca_start(P, settings)
+    kth = np.asarray(cKDTree(P).query(P, k=9)[0])[:, -1]
+    dense = _pca_start(P[kth <= np.median(kth)], settings)
+    a_full, a_dense = np.sort(full.x[2:5]), np.sort(dense.x[2:5])
+    shift = float(np.linalg.norm(full.x[8:11] - dense.x[8:11]))
+    if np.max(np.abs(np.log(a_dense / a_full))) > np.log(1.2) or shift > 0.2 * float(a_full[-1]):
+        return [full, dense]
+    return [full]
+
+
+def _view_starts(P: np.ndarray, start: _State, settings: FitSettings) -> list[_State]:
+    """Starts with the centre pushed back along the view by ½ and 1 of the largest initial semi-axis."""
+    c, R0, a0 = start.x[8:11], start.R_ref, start.x[2:5]
     view = _view_direction(P, c, R0, settings)
+    out = []
     for depth in (0.5, 1.0):
-        cv = c + view * depth * float(np.max(a0))
-        starts.append(
-            _State(np.concatenate([[1.0, 1.0], a0, [0, 0, 0], cv]), R0, starts[0].sigma2, settings.outlier_ratio)
-        )
-    return starts
+        x0 = np.concatenate([[1.0, 1.0], a0, [0, 0, 0], c + view * depth * float(np.max(a0))])
+        out.append(_State(x0, R0, start.sigma2, settings.outlier_ratio))
+    return out
 
 
 def _view_direction(P: np.ndarray, c: np.ndarray, R0: np.ndarray, settings: FitSettings) -> np.ndarray:
@@ -275,14 +289,18 @@ def recover(points: np.ndarray, settings: FitSettings | None = None) -> Recovery
     P_coarse = _subsample(P, settings.coarse_points, rng)
     V = float(np.prod(np.ptp(P_all, axis=0)))
     starts = _starts(P_coarse, settings)
+    view_starts = _view_starts(P_coarse, starts[0], settings)
     runs = [_em(starts[0], P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps)]
-    st = runs[0][0]
+    if len(starts) > 1 and runs[0][0].w > settings.retry_outliers:  # many outliers: also the dense start
+        runs.append(_em(starts[1], P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps))
+    st = _best(runs, P_coarse, V)[0]
     p, _ = _posterior(radial(st.x, P_coarse, st.R_ref)[0], st, V)
     sq = Superquadric(st.x[2:5], st.x[:2], st.x[8:11], st.R_ref)
     if coverage(sq, P_coarse[p > 0.5], rng) < settings.partial_coverage:
         # a partial view: also start from centres behind the visible surface
         runs += [
-            _em(s0, P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps) for s0 in starts[1:]
+            _em(s0, P_coarse, V, settings, settings.max_switch, settings.tol, settings.inner_steps)
+            for s0 in view_starts
         ]
     st, it, sw, _ = _best(runs, P_coarse, V)
     st.normal = True  # refine on the full (sub)sample with the Euclidean-like distance, no more switching

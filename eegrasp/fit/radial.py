@@ -10,27 +10,35 @@ and the derivatives of log G are convex weights (softmax-like), which keeps them
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _TINY = 1e-300
+_EYE = np.eye(3)
+_EYE.setflags(write=False)
+
+
+def _skew(w: np.ndarray) -> tuple[float, np.ndarray]:
+    """|w| and the cross-product matrix [w]×."""
+    w0, w1, w2 = (float(c) for c in w)
+    return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
 
 
 def rodrigues(w: np.ndarray) -> np.ndarray:
     """The rotation matrix exp([w]×) of a rotation vector (3,)."""
-    th = float(np.linalg.norm(w))
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    th, K = _skew(w)
     if th < 1e-12:
-        return np.eye(3) + K
-    return np.eye(3) + np.sin(th) / th * K + (1.0 - np.cos(th)) / th**2 * (K @ K)
+        return _EYE + K
+    return _EYE + math.sin(th) / th * K + (1.0 - math.cos(th)) / th**2 * (K @ K)
 
 
 def _right_jacobian(w: np.ndarray) -> np.ndarray:
     """The right Jacobian J_r of SO(3): exp(w + δ) ≈ exp(w)·exp([J_r δ]×)."""
-    th = float(np.linalg.norm(w))
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    th, K = _skew(w)
     if th < 1e-8:
-        return np.eye(3) - 0.5 * K
-    return np.eye(3) - (1.0 - np.cos(th)) / th**2 * K + (th - np.sin(th)) / th**3 * (K @ K)
+        return _EYE - 0.5 * K
+    return _EYE - (1.0 - math.cos(th)) / th**2 * K + (th - math.sin(th)) / th**3 * (K @ K)
 
 
 def rotation(x: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
@@ -71,15 +79,11 @@ def radial(
     wu = np.exp(u - logF)
     wx = np.exp(al - Ls)
     sgn = np.sign(q)
+    grad = np.empty_like(q)  # ∇_q log G
     with np.errstate(over="ignore", under="ignore"):
-        grad = np.stack(  # ∇_q log G
-            [
-                sgn[:, 0] * wu * np.exp(al - Ls - lq[:, 0]),
-                sgn[:, 1] * wu * np.exp(be - Ls - lq[:, 1]),
-                sgn[:, 2] * np.exp(v - logF - lq[:, 2]),
-            ],
-            axis=1,
-        )
+        grad[:, 0] = sgn[:, 0] * wu * np.exp(al - Ls - lq[:, 0])
+        grad[:, 1] = sgn[:, 1] * wu * np.exp(be - Ls - lq[:, 1])
+        grad[:, 2] = sgn[:, 2] * np.exp(v - logF - lq[:, 2])
     kappa = np.ones_like(d)
     if normal:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -107,7 +111,11 @@ def _jacobian(x: np.ndarray, q: np.ndarray, D: np.ndarray, R: np.ndarray, r: np.
     rs = np.where(r > 0, r, 1.0)
     g = q * ((1.0 - inv_g) / rs)[:, None] + s[:, None] * grad
     g[~np.isfinite(g)] = 0.0  # ∂d/∂q
-    J[:, 5:8] = np.cross(g, q) @ _right_jacobian(x[5:8])  # q(ω+δ) ≈ q + q × (J_r δ)
+    gxq = np.empty_like(g)  # g × q, by columns (np.cross is slow on small arrays)
+    gxq[:, 0] = g[:, 1] * q[:, 2] - g[:, 2] * q[:, 1]
+    gxq[:, 1] = g[:, 2] * q[:, 0] - g[:, 0] * q[:, 2]
+    gxq[:, 2] = g[:, 0] * q[:, 1] - g[:, 1] * q[:, 0]
+    J[:, 5:8] = gxq @ _right_jacobian(x[5:8])  # q(ω+δ) ≈ q + q × (J_r δ)
     J[:, 8:11] = -g @ R.T  # ∂q/∂t = −Rᵀ
     J[~np.isfinite(J)] = 0.0
     return J
