@@ -154,15 +154,24 @@ class _Spec:
         return self.wrench
 
 
-def test_object03_force_closure_grasps_found(heri):
-    """The paper's object 03 has no grasp at its paper pose (planner.md); the search finds some."""
+def test_object03_force_closure_grasps_found_and_the_first_validated_holds(heri):
+    """The paper's object 03 has no grasp at its paper pose (planner.md); the search finds some, and
+    with --validate the first printed grasp holds in MuJoCo (held grasps are printed first)."""
+    pytest.importorskip("mujoco")
+    from eegrasp.search.validate import validate_documents
+
     spec = load_object(OBJECTS / "object03.yaml")
-    s = SearchSettings(budget=1200, top=2, perturbations=2)
+    s = SearchSettings(budget=1200, top=3, perturbations=2)
     res, docs = _docs(heri, heri_columns(heri), spec, s)
     assert res.summary["grasps_found"] >= 1 and docs
     for d in docs:
         assert_valid(d)
         assert d["force_closure"]["holds"] and d["penetrating_links"] == []
+    validate_documents(docs, PROFILES / "heri_ii.yaml", None, {}, res.summary)
+    v = res.summary["validation"]
+    assert v["validated"] == len(docs) and 0 <= v["held"] <= len(docs)
+    assert docs[0]["simulation"]["held"] is True, [d["simulation"] for d in docs]
+    assert [d["simulation"]["held"] for d in docs] == sorted((d["simulation"]["held"] for d in docs), reverse=True)
 
 
 def test_documents_round_trip_through_send_and_simulate_readers(heri, tmp_path):
