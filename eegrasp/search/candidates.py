@@ -19,6 +19,9 @@ The random approaches' line passes beside the hand's grasp centre by a random of
 a disc of 0.5 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
 the centre, and the hand's best grip is rarely exactly on its workspace centroid.
 
+The object file's own pose is candidate 0 (unless an approach cone excludes it), so a search never
+answers worse than `plan` on that pose.
+
 Near mode (`--near MM,DEG`): the file's pose first, then random perturbations of it (translation
 uniform in a ±MM cube, rotation about a uniform axis by up to DEG).
 
@@ -168,6 +171,27 @@ def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray
         position=pos.reshape(-1, 3)[:C],
         approach=np.repeat(np.arange(n_app), space.depths)[:C],
         depth=delta.reshape(-1)[:C],
+    )
+
+
+def with_file_pose(cand: Candidates, rotation: np.ndarray, position: np.ndarray, axis: np.ndarray,
+                   space: Space, budget: int) -> Candidates:
+    """The object file's own pose as candidate 0 (approach −1), then `cand` (renumbered), `budget` in all.
+
+    The pose the user gave is the first one tried: a search never answers worse than `plan` on it.
+    Left out when an approach cone excludes it.
+    """
+    R0 = np.asarray(rotation, float)
+    if not _in_cone((-(R0.T @ np.asarray(axis, float)))[None, :], space)[0]:
+        return Candidates(cand.index[:budget], cand.rotation[:budget], cand.position[:budget],
+                          cand.approach[:budget], cand.depth[:budget])
+    C = min(budget, len(cand) + 1)
+    return Candidates(
+        index=np.arange(C),
+        rotation=np.concatenate([R0[None], cand.rotation])[:C],
+        position=np.concatenate([np.asarray(position, float)[None], cand.position])[:C],
+        approach=np.concatenate([[-1], cand.approach])[:C],
+        depth=np.concatenate([[np.nan], cand.depth])[:C],
     )
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.planner.pipeline import Planner, PlanResult, PlanSettings, PrimitiveColumn
-from eegrasp.search.candidates import Candidates, Space, near_candidates, surface_candidates
+from eegrasp.search.candidates import Candidates, Space, near_candidates, surface_candidates, with_file_pose
 from eegrasp.search.evaluate import (
     GRASP,
     PLAN_REASONS,
@@ -98,7 +98,9 @@ def _block(ctx: Context, sq: Superquadric, s: SearchSettings, lo: int, hi: int) 
     if s.space.near is not None:
         full = near_candidates(sq.rotation, sq.position, s.seed, hi, s.space)
     else:
-        full = surface_candidates(ctx.shape, ctx.cache.axis, ctx.cache.centre, ctx.cache.reach, s.seed, hi, s.space)
+        c = ctx.cache
+        full = with_file_pose(surface_candidates(ctx.shape, c.axis, c.centre, c.reach, s.seed, hi, s.space),
+                              sq.rotation, sq.position, c.axis, s.space, hi)
     sl = slice(lo, len(full))
     return Candidates(full.index[sl], full.rotation[sl], full.position[sl], full.approach[sl], full.depth[sl])
 
