@@ -79,9 +79,11 @@ def test_posture_moves_the_fingers(plans: dict[str, Path], tmp_path: Path) -> No
 
 
 def test_no_grasp_plan_shows_regions_and_status(plans: dict[str, Path], tmp_path: Path) -> None:
-    out = tmp_path / "p03.html"
-    r = show(str(plans["no_grasp"]), "-o", str(out))
-    assert r.returncode == 0, r.stderr
+    out, again = tmp_path / "p03.html", tmp_path / "again.html"
+    for o in (out, again):
+        r = show(str(plans["no_grasp"]), "-o", str(o))
+        assert r.returncode == 0, r.stderr
+    assert out.read_bytes() == again.read_bytes()  # same input, same bytes
     page = out.read_text()
     assert "no_grasp" in page and "surface crossings" in page and "<script src=" not in page
 
