@@ -18,6 +18,9 @@ from eegrasp.show.camera import View, camera_for
 from eegrasp.show.scene import LAYER_TITLES, RGBA, Arrows, Mesh, Points, Polyline, Scene
 
 HEAD_SIDES = 12
+MARKER_PX = {"contacts": 9.0, "crossings": 5.0}  # marker sizes in pixels (others: 2.5)
+SWATCH = {"hand": "#b8b8b3", "skeleton": "#595959", "palm": "linear-gradient(90deg,#e61a1a,#1ab31a,#1a33e6)",
+          "sweeps": "linear-gradient(90deg,#8c40bf,#009999,#997319)"}
 
 
 def _b64(a: np.ndarray, dtype: str = "f4") -> dict[str, str]:
@@ -86,7 +89,7 @@ def _item_traces(item: Any) -> list[dict[str, Any]]:
         p = item.points
         return [{"type": "scatter3d", "mode": "markers", "name": item.name, "x": _b64(p[:, 0]), "y": _b64(p[:, 1]),
                  "z": _b64(p[:, 2]), "text": list(item.labels) or None, "hoverinfo": "text+name",
-                 "marker": {"size": 7 if item.layer in ("contacts", "crossings") else 2.5, "color": _rgb(item.rgba)},
+                 "marker": {"size": MARKER_PX.get(item.layer, 2.5), "color": _rgb(item.rgba)},
                  "showlegend": False}]
     if isinstance(item, Polyline):
         p = item.points
@@ -132,6 +135,13 @@ def _layout(scene: Scene, view: View) -> dict[str, Any]:
                                  "projection": {"type": "perspective"}}}}
 
 
+def _swatch(layer: str) -> str:
+    """The CSS background of a layer's colour sample beside its checkbox."""
+    from eegrasp.show.scene import COLOURS
+
+    return SWATCH.get(layer) or (_rgb(COLOURS[layer]) if layer in COLOURS else "#999")
+
+
 def scene_entry(scene: Scene, view: View, hidden: frozenset[str] = frozenset()) -> dict[str, Any]:
     """One scene as the page's data: traces, layout, layer → trace indices, posture arrays, text."""
     traces: list[dict[str, Any]] = []
@@ -156,7 +166,7 @@ def scene_entry(scene: Scene, view: View, hidden: frozenset[str] = frozenset()) 
         add(item.layer, _item_traces(item))
     return {"title": scene.title, "text": list(scene.text), "legend": list(scene.legend), "data": traces,
             "layout": _layout(scene, view), "hand_trace": hand_index, "skeleton_trace": skel_index,
-            "layers": [{"name": k, "title": LAYER_TITLES[k], "traces": layers[k],
+            "layers": [{"name": k, "title": LAYER_TITLES[k], "traces": layers[k], "swatch": _swatch(k),
                         "on": k not in hidden and (k != "skeleton" or mesh is None)}
                        for k in scene.layers() if k in layers],
             "postures": list(scene.postures), "posture": scene.posture, "posture_data": _posture_data(scene)}
@@ -184,6 +194,7 @@ body{margin:0;font:13px/1.35 system-ui,sans-serif;color:#222;display:flex;height
 h1{font-size:15px;margin:0 0 8px} .box{margin:8px 0} label{display:block;cursor:pointer}
 pre{white-space:pre-wrap;font:12px/1.35 ui-monospace,monospace;margin:0}
 select,input[type=range]{width:100%}
+.swatch{display:inline-block;width:12px;height:12px;margin:0 6px 0 4px;border-radius:2px;vertical-align:-1px}
 </style></head><body>
 <div id="side"><h1 id="title"></h1>
 <div class="box" id="gallery"></div>
@@ -225,7 +236,9 @@ function controls(e) {
     const l = document.createElement("label"), c = document.createElement("input");
     c.type = "checkbox"; c.checked = layer.on; c.dataset.layer = layer.name;
     c.addEventListener("change", () => setLayer(layer, c.checked));
-    l.append(c, " " + layer.title); lay.append(l);
+    const sw = document.createElement("span");
+    sw.className = "swatch"; sw.style.background = layer.swatch;
+    l.append(c, sw, layer.title); lay.append(l);
   });
   const pos = document.getElementById("postures");
   pos.innerHTML = "";
