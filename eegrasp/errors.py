@@ -67,6 +67,12 @@ class DeviceResetError(EegraspError):
     exit_code = 7
 
 
+class JobsFailedError(EegraspError):
+    """`eegrasp dataset` finished, but some jobs failed on their input (exit 8); the rest is written."""
+
+    exit_code = 8
+
+
 class Interrupted(EegraspError):  # noqa: N818 - the name users read
     """The user interrupted the run with Ctrl-C (exit 130)."""
 
@@ -82,5 +88,6 @@ EXIT_CODES: dict[int, str] = {
     5: "link to the device lost or unreliable",
     6: "device fault",
     7: "device reset during the run",
+    8: "dataset: some jobs failed (recorded in the manifest; the others are written)",
     130: "interrupted (Ctrl-C)",
 }

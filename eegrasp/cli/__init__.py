@@ -18,7 +18,7 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from eegrasp.cli import check, extract, fit, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
+from eegrasp.cli import check, dataset, extract, fit, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
 from eegrasp.cli.app import app  # noqa: E402
 from eegrasp.errors import EegraspError  # noqa: E402
 
@@ -27,6 +27,7 @@ __all__ = ["app", "main"]
 
 def main() -> None:
     """Entry point: run the app, turning library errors into one stderr line and an exit code."""
+    sys.argv[1:] = dataset.expand_argv(sys.argv[1:])  # --hands H1 H2 … --objects O1 O2 …
     try:
         app()
     except EegraspError as exc:
