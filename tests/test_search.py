@@ -268,6 +268,8 @@ def test_cli_ungraspable_object_exit_0_empty_and_why(tmp_path):
     (["--near", "a,b"], "--near"),
     (["--approach-cone", "0"], "--approach-cone"),
     (["--workers", "0"], "--workers"),
+    (["--near", "5,10", "--approach-cone", "30"], "--near"),
+    (["--time", "-1"], "--time"),
 ])
 def test_cli_bad_input_one_line_exit_2_no_output(tmp_path, args, field):
     out = tmp_path / "g.jsonl"

@@ -56,6 +56,9 @@ def _space(approach: str | None, cone: float | None, near: str | None) -> Any:
     from eegrasp.search.candidates import Space
 
     if near is not None:
+        if approach is not None or cone is not None:
+            raise InputError.at("--near", repr(near), "cannot be combined with --approach/--approach-cone",
+                                "use --near (around the file's pose) or an approach cone, not both")
         mm, deg = parse_numbers("--near", near, 2, '"MM,DEG", e.g. "5,10"')
         return Space(near=(mm * 1e-3, math.radians(deg)))
     if approach is None and cone is None:
