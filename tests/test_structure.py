@@ -1,7 +1,8 @@
-"""Structure: the CLI module stays light, so `eegrasp --help` starts fast."""
+"""Structure: the CLI module stays light (`eegrasp --help` starts fast) and functions fit one screen."""
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -39,6 +40,7 @@ LONG_FUNCTION_ALLOWED: dict[str, str] = {
 }
 
 
+@functools.cache
 def _function_lengths() -> dict[str, int]:
     """Lines of every function and method in eegrasp/ (first decorator to last line), by qualified name."""
     import ast
