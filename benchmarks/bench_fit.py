@@ -92,10 +92,28 @@ def surface_error(true: Superquadric, fit: Superquadric, rng: np.random.Generato
     return float(np.mean(np.abs(fit.radial_distance(sample_superquadric(true, 2000, rng)))) / true.max_semi_axis)
 
 
-def run_case(name: str, trials: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Errors and times of `trials` fits of one case."""
+def oracle(sq: Superquadric, pts: np.ndarray) -> Superquadric:
+    """The floor: least squares of the first-order distance on the true inliers, started at the truth."""
+    from scipy.optimize import least_squares
+
+    from eegrasp.fit.radial import radial, rotation
+
+    inl = pts[np.abs(sq.radial_distance(pts)) < 0.05 * sq.max_semi_axis]
+    x0 = np.concatenate([sq.eps, sq.a, [0, 0, 0], sq.position])
+    res = least_squares(
+        lambda x: radial(x, inl, sq.rotation, normal=True)[0],
+        x0,
+        method="trf",
+        jac=lambda x: radial(x, inl, sq.rotation, jac=True, normal=True)[1],
+    )
+    x = res.x
+    return Superquadric(x[2:5], np.clip(x[:2], 0.01, 4), x[8:11], rotation(x, sq.rotation))
+
+
+def run_case(name: str, trials: int, n: int, seed: int, floor: bool = False) -> tuple[np.ndarray, ...]:
+    """Errors and CPU times of `trials` fits of one case (and the oracle's errors when `floor`)."""
     rng = np.random.default_rng(seed)
-    errs, times = [], []
+    errs, times, floors = [], [], []
     for _ in range(trials):
         sq = random_sq(rng)
         pts = make_cloud(sq, n, rng, **CASES[name])
@@ -103,7 +121,9 @@ def run_case(name: str, trials: int, n: int, seed: int) -> tuple[np.ndarray, np.
         rec = recover(pts, FitSettings())
         times.append(time.process_time() - t)
         errs.append(surface_error(sq, rec.superquadric, rng))
-    return np.array(errs), np.array(times)
+        if floor:
+            floors.append(surface_error(sq, oracle(sq, pts), np.random.default_rng(0)))
+    return np.array(errs), np.array(times), np.array(floors)
 
 
 def main() -> None:
@@ -113,11 +133,16 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=2000)
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--oracle", action="store_true", help="also print the oracle's errors on the noisy cases")
     ap.add_argument("--sizes", action="store_true", help="also time 1 % noise + 20 % outliers at 300…10k points")
     args = ap.parse_args()
     print(f"{'case':14s} {'median %':>9s} {'p90 %':>8s} {'<1 %':>6s} {'median ms':>10s} {'p90 ms':>8s}  (CPU)")
     for name in args.cases.split(","):
-        e, t = run_case(name, args.trials, args.points, args.seed)
+        e, t, f = run_case(name, args.trials, args.points, args.seed, args.oracle and "noise" in name)
+        if len(f):
+            print(
+                f"{'  oracle':14s} {100 * np.median(f):9.3f} {100 * np.quantile(f, 0.9):8.2f}  (floor)"
+            )
         print(
             f"{name:14s} {100 * np.median(e):9.3f} {100 * np.quantile(e, 0.9):8.2f} "
             f"{100 * np.mean(e < 0.01):5.0f}% {1e3 * np.median(t):10.1f} {1e3 * np.quantile(t, 0.9):8.1f}",
@@ -126,7 +151,7 @@ def main() -> None:
     if args.sizes:
         print(f"\n{'points':>7s} {'median %':>9s} {'median ms':>10s}  (1 % noise + 20 % outliers)")
         for n in (300, 1000, 3000, 10000):
-            e, t = run_case("noise1+out20", max(10, args.trials // 2), n, args.seed)
+            e, t, _ = run_case("noise1+out20", max(10, args.trials // 2), n, args.seed)
             print(f"{n:7d} {100 * np.median(e):9.3f} {1e3 * np.median(t):10.1f}", flush=True)
 
 

@@ -196,10 +196,14 @@ def test_fitted_yaml_plans_like_the_ground_truth(tmp_path: Path) -> None:
 
 
 def test_cli_stdout_density_and_determinism(tmp_path: Path) -> None:
+    import io
+
     np.save(tmp_path / "ball.npy", PTS)
     a = run_cli("fit", str(tmp_path / "ball.npy"), "--density", "1000")
-    b = run_cli("fit", str(tmp_path / "ball.npy"), "--density", "1000")
-    assert a.returncode == 0 and a.stdout == b.stdout
+    assert a.returncode == 0, a.stderr
+    again = io.StringIO()
+    list(run_fit(_job(tmp_path / "ball.npy", None, density=1000.0), stdout=again))
+    assert again.getvalue() == a.stdout  # same input, same seed: same bytes
     (tmp_path / "o.yaml").write_text(a.stdout)
     spec = load_object(tmp_path / "o.yaml")
     assert spec.mass == pytest.approx(1000 * 4 / 3 * np.pi * 0.035**3, rel=0.01)
@@ -216,5 +220,8 @@ def test_cli_cluster_writes_one_yaml_per_object(tmp_path: Path) -> None:
     assert [f.name for f in files] == ["scene_1.yaml", "scene_2.yaml"]
     sizes = sorted(float(load_object(f).superquadric.max_semi_axis) for f in files)
     assert sizes == pytest.approx([0.03, 0.04], rel=0.05)
-    single = run_cli("fit", str(tmp_path / "scene.xyz"))
-    assert "use --cluster" in single.stderr
+    lines: list[str] = []
+    with pytest.raises(InputError, match="below the palm plane"):  # table and all: no object fits
+        for line in run_fit(_job(tmp_path / "scene.xyz", tmp_path / "one.yaml"), stdout=open(os.devnull, "w")):
+            lines.append(line)
+    assert any("use --cluster" in line for line in lines)

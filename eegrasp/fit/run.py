@@ -86,7 +86,7 @@ def _checked_temp(text: str, folder: Path, source: Path) -> Path:
         load_object(tmp)
     except InputError as exc:
         os.unlink(tmp)
-        problem = exc.message.split(": ", 1)[-1]
+        problem = exc.message.split(": ", 1)[-1].split(" (fix:", 1)[0]
         raise InputError.at(
             source,
             None,
