@@ -1,6 +1,6 @@
 """Superquadric recovery (`eegrasp fit`) on random superquadrics, EMS's protocol (Liu et al., CVPR 2022).
 
-Run:  PYTHONPATH=. python benchmarks/bench_fit.py [--trials 50] [--cases clean,noise1,...] [--sizes]
+Run:  PYTHONPATH=. python benchmarks/bench_fit.py [--trials 50] [--cases clean,noise1,...] [--sizes] [--oracle]
 
 Each trial: exponents uniform in [0.1, 2], semi-axes uniform in [1, 10] cm, a uniformly random
 rotation, a centre within ±5 cm; 2,000 points spread evenly over the surface. Noise: Gaussian with
@@ -11,7 +11,10 @@ until there are 2,000. patch50 is EMS's own partial view (`randomPartialSuperqua
 2,000 points nearest a random one of 4,000 surface points, a patch that is often less than a
 camera sees. Error: the mean |radial distance| of 2,000 fresh true-surface points to the
 fitted superquadric, ÷ the largest true semi-axis (so an equivalent re-parameterisation scores 0).
-Time: the CPU time of `recover` (`time.process_time`, one BLAS thread as `eegrasp` runs it): the
+--oracle adds, for the noisy cases, the floor: least squares of the first-order distance on the
+points within 5 % of the largest semi-axis of the true surface, started at the true parameters
+(a perfect outlier classifier and a perfect start). Time: the CPU time of `recover`
+(`time.process_time`, one BLAS thread as `eegrasp` runs it): the
 machine is shared, and wall time under load measures the neighbours.
 """
 
