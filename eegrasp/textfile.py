@@ -17,25 +17,55 @@ from eegrasp.errors import InputError
 MAX_TEXT_BYTES = 16 * 1024 * 1024  # 16 MiB: far above any real profile, URDF or SRDF
 
 
-def read_text(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
-    """Read a UTF-8 text file, refusing missing, empty, binary or oversized files with one line."""
+def _limit(max_bytes: int) -> str:
+    return f"{max_bytes / 2**20:.3g} MiB" if max_bytes >= 2**20 else f"{max_bytes} bytes"
+
+
+def check_input_file(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> int:
+    """Refuse a missing, non-regular (directory, FIFO, device, socket) or oversized input; return its size.
+
+    A FIFO or `/dev/zero` would block or grow without end; only regular files are read (symlinks are
+    followed to their target, which must itself be a regular file).
+    """
+    import stat
+
     p = Path(path)
-    if not p.exists():
-        raise InputError.at(p, None, f"{what} not found", "check the path")
-    if p.is_dir():
-        raise InputError.at(p, None, f"{what} is a directory, not a file", "give the file inside it")
-    limit = f"{max_bytes / 2**20:.3g} MiB" if max_bytes >= 2**20 else f"{max_bytes} bytes"
     try:
-        size = p.stat().st_size
-        if size > max_bytes:
-            raise InputError.at(p, None, f"{what} is {size} bytes, too large (over the {limit} limit)",
-                                "give the real file; meshes belong in separate files")
+        st = p.stat()
+    except FileNotFoundError:
+        raise InputError.at(p, None, f"{what} not found", "check the path") from None
+    except OSError as exc:
+        raise InputError.at(p, None, f"cannot read {what}: {exc.strerror or exc}", "check the path") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError.at(p, None, f"{what} is a directory, not a file", "give the file inside it")
+    if not stat.S_ISREG(st.st_mode):
+        kind = "FIFO" if stat.S_ISFIFO(st.st_mode) else "device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(
+            st.st_mode) else "socket" if stat.S_ISSOCK(st.st_mode) else "special file"
+        raise InputError.at(p, None, f"{what} is a {kind}, not a regular file", "give a regular file")
+    if st.st_size > max_bytes:
+        raise InputError.at(p, None, f"{what} is {st.st_size} bytes, too large (over the {_limit(max_bytes)} limit)",
+                            "give the real file; meshes belong in separate files")
+    return int(st.st_size)
+
+
+def read_bytes(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> bytes:
+    """Read a regular file of at most `max_bytes` (one-line errors otherwise)."""
+    p = Path(path)
+    check_input_file(p, what, max_bytes)
+    try:
         with open(p, "rb") as fh:
             raw = fh.read(max_bytes + 1)
     except OSError as exc:
         raise InputError.at(p, None, f"cannot read {what}: {exc.strerror or exc}", "check permissions") from None
     if len(raw) > max_bytes:
-        raise InputError.at(p, None, f"{what} is too large (over the {limit} limit)", "check the file")
+        raise InputError.at(p, None, f"{what} is too large (over the {_limit(max_bytes)} limit)", "check the file")
+    return raw
+
+
+def read_text(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """Read a UTF-8 text file, refusing missing, empty, binary, non-regular or oversized files with one line."""
+    p = Path(path)
+    raw = read_bytes(p, what, max_bytes)
     if not raw.strip():
         raise InputError.at(p, None, f"empty file: the {what} has no content", "write its description into it")
     if b"\x00" in raw[:65536]:
@@ -47,12 +77,17 @@ def read_text(path: str | os.PathLike[str], what: str = "file", max_bytes: int =
         raise InputError.at(p, f"byte {exc.start}", f"{what} is not UTF-8 text", "save the file as UTF-8") from None
 
 
-def load_yaml(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> Any:
-    """Read and parse a YAML file safely; syntax errors name the line and column. Comment-only → empty."""
+_LOADERS: dict[bool, Any] = {}
+
+
+def _strict_loader(sequence_keys: bool) -> Any:
+    """SafeLoader without aliases and without duplicate keys; optionally with list keys as tuples (ROSEE)."""
+    if sequence_keys in _LOADERS:
+        return _LOADERS[sequence_keys]
     import yaml
 
-    p = Path(path)
-    text = read_text(p, what, max_bytes)
+    def tuplify(v: Any) -> Any:
+        return tuple(tuplify(x) for x in v) if isinstance(v, list) else v
 
     class StrictLoader(yaml.SafeLoader):
         """SafeLoader without aliases and without duplicate keys."""
@@ -65,28 +100,59 @@ def load_yaml(path: str | os.PathLike[str], what: str = "file", max_bytes: int =
             return super().compose_node(parent, index)
 
         def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+            if not isinstance(node, yaml.MappingNode):
+                raise yaml.constructor.ConstructorError(None, None, "expected a mapping", node.start_mark)
+            out: dict[Any, Any] = {}
             seen: dict[Any, int] = {}
-            for key_node, _ in node.value:
-                key = self.construct_object(key_node, deep=deep)
+            for key_node, value_node in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if sequence_keys and isinstance(key, list):
+                    key = tuplify(key)
                 try:
                     first = seen.get(key)
-                except TypeError:  # unhashable key: let SafeLoader report it
-                    break
+                except TypeError:
+                    raise yaml.MarkedYAMLError(None, None, f"unhashable key {key!r}", key_node.start_mark) from None
                 if first is not None:
                     raise yaml.MarkedYAMLError(None, None, f"duplicate key {key!r} (first on line {first + 1})",
                                                key_node.start_mark)
                 seen[key] = key_node.start_mark.line
-            return super().construct_mapping(node, deep=deep)
+                out[key] = self.construct_object(value_node, deep=deep)
+            return out
+
+    StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, StrictLoader.construct_mapping)
+    _LOADERS[sequence_keys] = StrictLoader
+    return StrictLoader
+
+
+def parse_yaml(text: str, source: object, sequence_keys: bool = False, prefix: str = "YAML syntax error",
+               fix: str = "fix the YAML syntax") -> Any:
+    """Parse YAML text strictly (no aliases, no duplicate keys, bounded nesting and integers).
+
+    Every failure is one InputError naming `source` and the line; deep nesting (RecursionError)
+    and 5,000-digit integers (ValueError) included.
+    """
+    import yaml
 
     try:
-        data = yaml.load(text, Loader=StrictLoader)
+        return yaml.load(text, Loader=_strict_loader(sequence_keys))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         place = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
         problem = exc.problem or str(exc).splitlines()[0]
-        raise InputError.at(p, place, f"YAML syntax error: {problem}", "fix the YAML syntax") from None
+        raise InputError.at(source, place, f"{prefix}: {problem}", fix) from None
     except yaml.YAMLError as exc:
-        raise InputError.at(p, None, f"YAML error: {exc}", "fix the YAML") from None
+        raise InputError.at(source, None, f"YAML error: {' '.join(str(exc).split())}", "fix the YAML") from None
+    except RecursionError:
+        raise InputError.at(source, None, "YAML nested too deeply", "flatten the document") from None
+    except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
+        raise InputError.at(source, None, f"YAML value out of range: {' '.join(str(exc).split())[:120]}",
+                            "write a number of reasonable size") from None
+
+
+def load_yaml(path: str | os.PathLike[str], what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> Any:
+    """Read and parse a YAML file safely; syntax errors name the line and column. Comment-only → empty."""
+    p = Path(path)
+    data = parse_yaml(read_text(p, what, max_bytes), p)
     if data is None:
         raise InputError.at(p, None, f"empty file: the {what} has only comments", "write its description into it")
     return data

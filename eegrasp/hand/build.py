@@ -202,6 +202,15 @@ def _build_joints(raw: RawModel, warnings: list[str]) -> tuple[list[str], list[R
     return order_links, order_joints
 
 
+def check_tree(raw: RawModel) -> None:
+    """Refuse a model that is not one tree (cycles, two parents, loose links) before anything walks it.
+
+    Every walk up `parent_joint` (SRDF chains, finger inference, depths) assumes a tree; on a joint
+    cycle it would loop for ever, so readers call this first.
+    """
+    _build_joints(raw, [])
+
+
 def _make_joint(j: RawJoint, file: object) -> Joint:
     place = j.place
     if j.type in ("floating", "planar"):

@@ -19,7 +19,43 @@ from eegrasp.vec import vec3
 
 MAX_MESH_BYTES = 64 * 1024 * 1024  # one collision mesh file; real hand meshes are far smaller
 MAX_MESH_FACES = 2_000_000
-_UNIT = re.compile(rb"<unit\b[^>]*\bmeter\s*=\s*[\"']([0-9.eE+-]+)[\"']")
+_UNIT = re.compile(rb"<unit\b[^>]*\bmeter\s*=\s*[\"']([^\"']*)[\"']")
+MIN_EXTENT_M = 1e-5  # a collision mesh smaller than 10 µm in every direction is a point
+MAX_EXTENT_M = 10.0  # a hand link's geometry lies within 10 m of its frame
+MIN_SCALE, MAX_SCALE = 1e-6, 1e6
+
+
+def validate_mesh(vertices: np.ndarray, faces: np.ndarray, path: object, file: object, place: str,
+                  in_metres: bool = True) -> None:
+    """The safety rules every collision mesh passes before any collision library sees it.
+
+    Finite coordinates, at least one triangle with indices in range, a bounded face count, a size
+    between 10 µm and 10 m (a degenerate mesh or an absurd scale makes qhull/coal crash or spin).
+    Every mesh reader (STL, DAE, OBJ, GLB, …) calls this on the file's vertices (`in_metres=False`:
+    structure and finiteness only) and again on the vertices in metres, after scaling.
+    """
+    v = np.asarray(vertices)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or len(v) < 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        raise InputError.at(file, place, f"mesh {path} has no triangles", "export the mesh with faces")
+    if len(f) > MAX_MESH_FACES:
+        raise InputError.at(file, place, f"mesh {path} has {len(f)} triangles (limit {MAX_MESH_FACES})",
+                            "decimate the collision mesh")
+    if f.min() < 0 or f.max() >= len(v):
+        raise InputError.at(file, place, f"mesh {path} has face indices outside its {len(v)} vertices",
+                            "repair the mesh")
+    if not np.all(np.isfinite(v)):
+        raise InputError.at(file, place, f"mesh {path} has non-finite (NaN or infinite) vertices", "repair the mesh")
+    if not in_metres:
+        return
+    extent = float(np.max(np.ptp(v, axis=0)))
+    reach = float(np.max(np.abs(v)))
+    if extent < MIN_EXTENT_M:
+        raise InputError.at(file, place, f"mesh {path} is degenerate: all vertices lie within {extent:.3g} m "
+                            f"(under {MIN_EXTENT_M} m)", "check the mesh, its scale and its unit")
+    if reach > MAX_EXTENT_M:
+        raise InputError.at(file, place, f"mesh {path} reaches {reach:.3g} m from its frame (over {MAX_EXTENT_M} m)",
+                            "check the mesh's scale and unit (meshes are in metres)")
 
 
 def read_stl(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -87,44 +123,58 @@ def load_mesh_arrays(path: Path, file: object, place: str, cache: dict) -> tuple
     key = str(Path(path).resolve())
     if key in cache:
         return cache[key]
-    try:
-        size = Path(path).stat().st_size
-    except OSError as exc:
-        raise InputError.at(file, place, f"cannot read mesh {path}: {exc.strerror or exc}", "check the path") from None
-    if size > MAX_MESH_BYTES:
-        raise InputError.at(file, place, f"mesh {path} is {size} bytes, over the {MAX_MESH_BYTES >> 20} MiB limit",
-                            "decimate the collision mesh (a few thousand triangles is plenty)")
+    from eegrasp.textfile import check_input_file
+
+    check_input_file(path, "mesh file", MAX_MESH_BYTES)  # regular file (no FIFO, no /dev/zero), bounded
     suffix = Path(path).suffix.lower()
     if suffix in (".stl", ".obj"):
         try:
             vertices, faces = read_stl(Path(path)) if suffix == ".stl" else read_obj(Path(path))
         except (ValueError, OSError) as exc:
             raise InputError.at(file, place, f"cannot load mesh {path}: {exc}", "check the mesh file") from None
-        if len(faces) == 0:
-            raise InputError.at(file, place, f"mesh {path} has no triangles", "export the mesh with faces")
-        if not np.all(np.isfinite(vertices)):
-            raise InputError.at(file, place, f"mesh {path} has non-finite vertices", "repair the mesh")
-        cache[key] = (vertices, faces)
-        return vertices, faces
+    else:
+        vertices, faces = _trimesh_arrays(path, file, place)
+    validate_mesh(vertices, faces, path, file, place, in_metres=False)
+    cache[key] = (vertices, faces)
+    return vertices, faces
+
+
+def _dae_unit(path: Path, file: object, place: str) -> float:
+    """COLLADA `<unit meter=…>` (1 when absent); must be a finite factor in [1e-6, 1e6]."""
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 16)
+    m = _UNIT.search(head)
+    if not m:
+        return 1.0
+    try:
+        unit = float(m.group(1))
+    except ValueError:
+        unit = float("nan")
+    if not (np.isfinite(unit) and MIN_SCALE <= unit <= MAX_SCALE):
+        raise InputError.at(file, place, f"mesh {path} declares <unit meter={m.group(1).decode(errors='replace')!r}>, "
+                            f"not a finite factor in [{MIN_SCALE}, {MAX_SCALE}]", "fix the COLLADA unit")
+    return unit
+
+
+def _trimesh_arrays(path: Path, file: object, place: str) -> tuple[np.ndarray, np.ndarray]:
+    """Any trimesh-readable mesh (DAE, GLB, PLY, …) as float vertices in metres and int faces."""
+    import warnings
+
     import trimesh
 
     try:
-        mesh = trimesh.load(str(path), force="mesh", process=False)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            mesh = trimesh.load(str(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for bad files
-        raise InputError.at(file, place, f"cannot load mesh {path}: {exc}", "check the mesh file") from None
+        msg = " ".join(str(exc).split())[:200]
+        raise InputError.at(file, place, f"cannot load mesh {path}: {msg}", "check the mesh file") from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError.at(file, place, f"mesh {path} has no triangles", "export the mesh with faces")
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     if path.suffix.lower() == ".dae":
-        with open(path, "rb") as fh:
-            head = fh.read(1 << 16)
-        m = _UNIT.search(head)
-        if m:
-            vertices = vertices * float(m.group(1))
-    if not np.all(np.isfinite(vertices)):
-        raise InputError.at(file, place, f"mesh {path} has non-finite vertices", "repair the mesh")
-    cache[key] = (vertices, faces)
+        vertices = vertices * _dae_unit(path, file, place)
     return vertices, faces
 
 
@@ -134,8 +184,12 @@ def mesh_shape(
     """A mesh Shape with URDF scale applied; mirroring scales flip the face winding."""
     if any(s == 0 for s in scale):
         raise InputError.at(file, place, f"mesh scale {scale} has a zero factor", "use non-zero scale factors")
+    if not all(np.isfinite(s) and MIN_SCALE <= abs(s) <= MAX_SCALE for s in scale):
+        raise InputError.at(file, place, f"mesh scale {list(scale)} is not finite or outside "
+                            f"[{MIN_SCALE}, {MAX_SCALE}]", "give the scale that turns the mesh's unit into metres")
     v, f = load_mesh_arrays(path, file, place, cache)
     v = v * np.asarray(scale, dtype=float)
+    validate_mesh(v, f, path, file, place)
     if sum(1 for s in scale if s < 0) % 2 == 1:
         f = f[:, ::-1]
     return Shape(kind="mesh", origin=origin, vertices=v, faces=np.ascontiguousarray(f), source=str(path),
@@ -156,6 +210,9 @@ def primitive_shape(kind: str, origin: np.ndarray, size: tuple[float, ...], file
     if not size or any(not np.isfinite(s) or s <= 0 for s in size):
         raise InputError.at(file, place, f"{kind} dimensions {list(size)} must be finite and > 0",
                             "give positive sizes in metres")
+    if max(size) > MAX_EXTENT_M or max(size) < MIN_EXTENT_M:
+        raise InputError.at(file, place, f"{kind} dimensions {list(size)} are outside [{MIN_EXTENT_M}, "
+                            f"{MAX_EXTENT_M}] m", "give sizes in metres")
     return Shape(kind=kind, origin=origin, size=tuple(float(s) for s in size))
 
 

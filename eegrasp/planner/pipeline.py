@@ -149,6 +149,10 @@ def primitive_columns(primitives: Sequence[PrimitiveLike], n_actuators: int, sou
     return tuple(cols)
 
 
+MAX_SAMPLES = 10_000  # per fingertip workspace: ~80× the paper's 120, still bounded time and memory
+MAX_CONE_EDGES = 64
+
+
 def check_settings(settings: PlanSettings) -> None:
     """Refuse (exit 2) settings outside their domain, before any file is read (runs at construction)."""
     if settings.contact_method not in CONTACT_METHODS:
@@ -157,10 +161,14 @@ def check_settings(settings: PlanSettings) -> None:
     if settings.contact_model not in CONTACT_MODELS:
         raise InputError.at("--contact-model", None, f"unknown model {settings.contact_model!r}",
                             "use point or soft")
-    if settings.samples < 2:
-        raise InputError.at("--samples", None, f"{settings.samples} samples", "use at least 2 (paper: 120)")
-    if settings.cone_edges < 3:
-        raise InputError.at("--cone-edges", None, f"{settings.cone_edges} edges", "use at least 3 (default 8)")
+    if not 2 <= settings.samples <= MAX_SAMPLES:
+        raise InputError.at("--samples", None, f"{settings.samples} samples",
+                            f"use 2 to {MAX_SAMPLES} (paper: 120)")
+    if not 3 <= settings.cone_edges <= MAX_CONE_EDGES:
+        raise InputError.at("--cone-edges", None, f"{settings.cone_edges} edges",
+                            f"use 3 to {MAX_CONE_EDGES} (default 8)")
+    if not 0 <= settings.seed < 2**63:
+        raise InputError.at("--seed", None, f"seed {settings.seed}", "use an integer from 0 to 2**63 - 1")
     if not (np.isfinite(settings.gap) and settings.gap >= 0):
         raise InputError.at("--gap", None, f"gap {settings.gap}", "use a length ≥ 0 (paper: 3 mm)")
     if settings.torsion_friction is not None and not settings.torsion_friction >= 0:

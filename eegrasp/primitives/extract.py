@@ -45,26 +45,40 @@ class ExtractSettings:
     whole_finger: bool = False
     collision: bool = True
 
+    def __post_init__(self) -> None:
+        """Validate once, at construction."""
+        self.validate()
+
     def validate(self) -> None:
-        """Reject zero/negative counts and unknown modes (exit 2)."""
+        """Reject counts outside their bounds and unknown modes (exit 2)."""
         for name in ("samples_tight", "samples_loose", "samples_loose_distance", "samples_multi"):
             v = getattr(self, name)
-            if not isinstance(v, int) or v <= 0:
+            if not isinstance(v, int) or not 0 < v <= MAX_SAMPLES:
                 flag = "--" + name.replace("_", "-")
-                raise InputError.at(flag, None, f"sample count must be a positive integer, got {v}",
-                                    f"give {flag} N with N ≥ 1")
-        if not isinstance(self.grid_points, int) or self.grid_points < 2:
-            raise InputError.at("--grid-points", None, f"must be ≥ 2, got {self.grid_points}",
+                raise InputError.at(flag, None, f"sample count must be a positive integer up to {MAX_SAMPLES}, "
+                                    f"got {v}", f"give {flag} N with 1 ≤ N ≤ {MAX_SAMPLES}")
+        if not isinstance(self.grid_points, int) or not 2 <= self.grid_points <= MAX_GRID_POINTS:
+            raise InputError.at("--grid-points", None, f"must be 2 to {MAX_GRID_POINTS}, got {self.grid_points}",
                                 "give --grid-points 31 (endpoints included)")
-        if not isinstance(self.grid_max_dof, int) or self.grid_max_dof < 0:
-            raise InputError.at("--grid-max-dof", None, f"must be ≥ 0, got {self.grid_max_dof}",
+        if not isinstance(self.grid_max_dof, int) or not 0 <= self.grid_max_dof <= MAX_GRID_DOF:
+            raise InputError.at("--grid-max-dof", None, f"must be 0 to {MAX_GRID_DOF}, got {self.grid_max_dof}",
                                 "give 0 to disable the grid, 3 by default")
+        if self.grid_points ** self.grid_max_dof > MAX_GRID_TOTAL:
+            raise InputError.at("--grid-points", None, f"{self.grid_points} points per axis on up to "
+                                f"{self.grid_max_dof} joints is {self.grid_points ** self.grid_max_dof} grid points "
+                                f"(limit {MAX_GRID_TOTAL})", "lower --grid-points or --grid-max-dof")
         if self.loose_distance not in ("origin", "surface"):
             raise InputError.at("--loose-distance", None, f"unknown mode {self.loose_distance!r}",
                                 "use origin or surface")
-        if not isinstance(self.seed, int) or self.seed < 0:
+        if not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
             raise InputError.at("--seed", None, f"seed must be a non-negative integer, got {self.seed}",
                                 "give --seed 0")
+
+
+MAX_SAMPLES = 200_000  # per sampling stage: 40× the defaults, bounded time and memory
+MAX_GRID_POINTS = 1001
+MAX_GRID_DOF = 6
+MAX_GRID_TOTAL = 2_000_000
 
 
 @dataclass

@@ -15,8 +15,6 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from eegrasp.errors import InputError
 from eegrasp.jsonio import probe_writable
 from eegrasp.primitives.model import (
@@ -199,43 +197,11 @@ def write_rosee_dir(pset: PrimitiveSet, out_dir: str | os.PathLike[str], run_inf
 
 
 # ------------------------------------------------------------------------------------- reader
-class RoseeLoader(yaml.SafeLoader):
-    """SafeLoader that accepts sequence keys (`[a, b]:` and `? [a, b]`) as tuples."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        """Like SafeLoader's, with list keys turned into tuples (deeply)."""
-        if not isinstance(node, yaml.MappingNode):
-            raise yaml.constructor.ConstructorError(None, None, "expected a mapping", node.start_mark)
-        self.flatten_mapping(node)
-        out: dict[Any, Any] = {}
-        for key_node, value_node in node.value:
-            key = self.construct_object(key_node, deep=True)
-            if isinstance(key, list):
-                key = _tuplify(key)
-            value = self.construct_object(value_node, deep=deep)
-            out[key] = value
-        return out
-
-
-RoseeLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, RoseeLoader.construct_mapping
-)
-
-
-def _tuplify(v: Any) -> Any:
-    """Lists → tuples, recursively (hashable keys)."""
-    return tuple(_tuplify(x) for x in v) if isinstance(v, list) else v
-
-
 def load_yaml_text(text: str, source: str = "<yaml>") -> Any:
-    """Parse ROSEE YAML text; a syntax error becomes one InputError line naming the place."""
-    try:
-        return yaml.load(text, Loader=RoseeLoader)  # a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError.at(source, where, f"malformed YAML: {problem}", "fix or regenerate the file") from None
+    """Parse ROSEE YAML text with the strict loader (no aliases, no duplicate keys), sequence keys as tuples."""
+    from eegrasp.textfile import parse_yaml
+
+    return parse_yaml(text, source, sequence_keys=True, prefix="malformed YAML", fix="fix or regenerate the file")
 
 
 def _num(v: Any, src: str, place: str) -> float:
