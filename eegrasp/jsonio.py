@@ -37,27 +37,10 @@ def dumps(obj: Any, indent: int | None = 2) -> str:
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> None:
-    """Write `data` to `path` atomically: a temp file in the same folder, fsync, then rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        if isinstance(data, bytes):
-            with os.fdopen(fd, "wb") as bfh:
-                bfh.write(data)
-                bfh.flush()
-                os.fsync(bfh.fileno())
-        else:
-            with os.fdopen(fd, "w", encoding="utf-8") as tfh:
-                tfh.write(data)
-                tfh.flush()
-                os.fsync(tfh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write `data` to `path` atomically (temp file beside it, fsync, rename; symlink followed, mode kept)."""
+    from eegrasp.outputs import write_output
+
+    write_output(path, data)
 
 
 def probe_writable(folder: str | os.PathLike[str]) -> None:

@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Any
 
 # One BLAS thread: the planner's products are small ((N, 3) @ (3, 3)), and OpenBLAS's thread start-up
 # made them 5-12x slower on the 2-core test machine (measured: benchmarks/bench_search.py). Set before
 # numpy is imported (every command imports it lazily); a user's explicit setting wins.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+import typer  # noqa: E402
 
 from eegrasp.cli import check, dataset, extract, fit, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
 from eegrasp.cli.app import app  # noqa: E402
@@ -25,17 +28,68 @@ from eegrasp.errors import EegraspError  # noqa: E402
 __all__ = ["app", "main"]
 
 
-def main() -> None:
-    """Entry point: run the app, turning library errors into one stderr line and an exit code."""
-    sys.argv[1:] = dataset.expand_argv(sys.argv[1:])  # --hands H1 H2 … --objects O1 O2 …
+def _click_exceptions() -> Any:
+    """click's exception module: vendored by typer ≥ 0.23 (`typer._click`), plain `click` before."""
+    import importlib
+
     try:
-        app()
+        return importlib.import_module("typer._click.exceptions")
+    except ImportError:  # pragma: no cover - older typer
+        return importlib.import_module("click.exceptions")
+
+
+def _one_line_warning(message: Any, category: type[Warning], filename: str, lineno: int, file: Any = None,
+                      line: str | None = None) -> None:
+    """Python warnings (numpy RuntimeWarnings, library deprecations) as one eegrasp line, no source path."""
+    text = " ".join(str(message).split())
+    key = (category.__name__, text)
+    if key in _SEEN_WARNINGS:
+        return
+    _SEEN_WARNINGS.add(key)
+    sys.stderr.write(f"eegrasp: warning: {text} ({category.__name__})\n")
+
+
+_SEEN_WARNINGS: set[tuple[str, str]] = set()
+
+
+def _usage_line(exc: Any) -> str:
+    """A click usage error as one line naming the command and the fix."""
+    ctx = getattr(exc, "ctx", None)
+    cmd = ctx.command_path if ctx is not None else "eegrasp"
+    msg = " ".join(exc.format_message().split())
+    return f"{cmd}: {msg} (fix: see '{cmd} --help')"
+
+
+def main() -> None:
+    """Entry point: run the app; every failure is one stderr line and a documented exit code."""
+    import warnings
+
+    sys.argv[1:] = dataset.expand_argv(sys.argv[1:])  # --hands H1 H2 … --objects O1 O2 …
+    warnings.showwarning = _one_line_warning
+    click_exc = _click_exceptions()
+    try:
+        rv = app(prog_name="eegrasp", standalone_mode=False)
+    except click_exc.NoArgsIsHelpError as exc:
+        exc.show()
+        sys.exit(2)
+    except click_exc.UsageError as exc:
+        sys.stderr.write(f"eegrasp: error: {_usage_line(exc)}\n")
+        sys.exit(2)
+    except click_exc.ClickException as exc:
+        sys.stderr.write(f"eegrasp: error: {' '.join(exc.format_message().split())}\n")
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        sys.stderr.write("eegrasp: interrupted\n")
+        sys.exit(130)
     except EegraspError as exc:
         sys.stderr.write(f"eegrasp: error: {exc.message}\n")
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         sys.stderr.write("eegrasp: interrupted\n")
         sys.exit(130)
+    except RecursionError:
+        sys.stderr.write("eegrasp: error: input nested too deeply (fix: flatten the document)\n")
+        sys.exit(2)
     except Exception as exc:  # a bug: one clear line, the traceback only on request
         import os
 
@@ -44,3 +98,7 @@ def main() -> None:
         sys.stderr.write(f"eegrasp: internal error: {type(exc).__name__}: {exc} "
                          "(a bug; rerun with EEGRASP_DEBUG=1 for the traceback and report it)\n")
         sys.exit(1)
+    code = rv if isinstance(rv, int) else 0
+    if code == 130:  # typer turns a KeyboardInterrupt inside a command into Exit(130) without a word
+        sys.stderr.write("eegrasp: interrupted\n")
+    sys.exit(code)

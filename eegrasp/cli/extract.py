@@ -16,7 +16,7 @@ from eegrasp.errors import InputError
 def extract(
     profile: Annotated[Path, typer.Argument(help="Hand: YAML profile, URDF (+SRDF) or xacro file.")],
     fmt: Annotated[str, typer.Option("--format", help="json (default, stdout or -o FILE) or rosee (-o DIR).")] = "json",
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="Output FILE (json) or DIR (rosee).")] = None,
+    output: Annotated[str | None, typer.Option("-o", "--output", help="Output FILE (json) or DIR (rosee).")] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (recorded in the output).")] = 0,
     samples_tight: Annotated[int, typer.Option("--samples-tight", help="PinchTight samples.")] = 5000,
     samples_loose: Annotated[int, typer.Option("--samples-loose", help="PinchLoose widened samples.")] = 5000,

@@ -62,7 +62,7 @@ def plan(
         bool, typer.Option(help="Answer no_grasp when the contacts are not in force closure.")
     ] = False,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
+    output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
     show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
                     ] = None,
     srdf: SrdfOpt = None,
@@ -75,8 +75,9 @@ def plan(
     import numpy as np
 
     from eegrasp.hand import load_hand
-    from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object, parse_pose
+    from eegrasp.outputs import check_output as check_output_path
+    from eegrasp.outputs import write_output
     from eegrasp.plan import Plan
     from eegrasp.planner.friction import with_object_friction
     from eegrasp.planner.pipeline import Planner, PlanSettings, check_hand
@@ -85,8 +86,7 @@ def plan(
                             contact_method=cast("ContactMethod", contact_method),
                             contact_model=cast("ContactModel", contact_model),
                             torsion_friction=torsion_friction, require_force_closure=require_force_closure)
-    if output is not None and not output.parent.is_dir():
-        raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
+    out_path = check_output_path(output, "-o") if output is not None else None
     if show is not None:
         check_output(show)
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
@@ -103,8 +103,8 @@ def plan(
     result = Planner(settings).plan(hand, spec.superquadric, load, cols)
     digest = hashlib.sha256(profile.read_bytes()).hexdigest()
     text = Plan.from_result(result, hand, str(profile), digest, spec, settings, timing=timing).to_json()
-    if output is not None:
-        write_atomic(output, text)
+    if out_path is not None:
+        write_output(out_path, text)
     else:
         sys.stdout.write(text)
     if show is not None:

@@ -10,7 +10,7 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, fail, parse_packages
-from eegrasp.errors import EegraspError
+from eegrasp.errors import InputError
 
 
 def _require_mujoco() -> None:
@@ -43,9 +43,9 @@ def simulate(
     density: Annotated[
         float, typer.Option("--density", help="kg/m³, only when the plan gives neither mass nor load.")
     ] = 500.0,
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="Also write the report here.")] = None,
+    output: Annotated[str | None, typer.Option("-o", "--output", help="Also write the report here.")] = None,
     mjcf: Annotated[
-        Path | None, typer.Option("--mjcf", help="Write the simulated scene (keyframe 'grasp' at release).")
+        str | None, typer.Option("--mjcf", help="Write the simulated scene (keyframe 'grasp' at release).")
     ] = None,
     json_only: Annotated[bool, typer.Option("--json-only", help="No progress or warnings on stderr.")] = (
         False
@@ -54,10 +54,12 @@ def simulate(
     """Validate a plan in MuJoCo: close the hand on the object, release it, disturb it; report if it holds."""
     _require_mujoco()
     from eegrasp.hand import load_hand
-    from eegrasp.jsonio import dumps, write_atomic
+    from eegrasp.jsonio import dumps
+    from eegrasp.outputs import check_outputs, write_outputs
     from eegrasp.sim.plan_input import read_plan
     from eegrasp.sim.simulate import SimulateOptions, resolve_profile, simulate_plan
 
+    out_path, mjcf_path = check_outputs((output, "-o"), (mjcf, "--mjcf"))
     sim_plan = read_plan(plan)
     prof = resolve_profile(sim_plan, profile)
     hand = load_hand(prof, srdf=srdf, packages=parse_packages(package), collision=True,
@@ -81,17 +83,14 @@ def simulate(
                          f"{report['simulation']['simulated_s']:.2f} s simulated in "
                          f"{report['simulation']['wall_time_s']:.2f} s\n")
     text = dumps(report) + "\n"
-    if mjcf is not None:
-        write_atomic(mjcf, scene)
-    if output is not None:
-        write_atomic(output, text)
+    write_outputs([(p, data) for p, data in ((mjcf_path, scene), (out_path, text)) if p is not None])
     sys.stdout.write(text)
 
 
 @app.command()
 def model(
     profile: Annotated[Path, typer.Argument(help="Hand: YAML profile, URDF (+SRDF) or xacro file.")],
-    mjcf: Annotated[Path, typer.Option("--mjcf", help="Write the MuJoCo model (MJCF XML) here.")],
+    mjcf: Annotated[str, typer.Option("--mjcf", help="Write the MuJoCo model (MJCF XML) here.")],
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
     trust_xacro: TrustXacroOpt = False,
@@ -99,18 +98,21 @@ def model(
     """Write the hand's generated MuJoCo model (open it in MuJoCo's viewer); print a JSON summary."""
     _require_mujoco()
     from eegrasp.hand import load_hand
-    from eegrasp.jsonio import dumps, write_atomic
+    from eegrasp.jsonio import dumps
+    from eegrasp.outputs import check_output, write_output
     from eegrasp.sim.mjcf import build_mjcf, compile_model
     from eegrasp.sim.simulate import model_summary
 
+    mjcf_path = check_output(mjcf, "--mjcf")
     hand = load_hand(profile, srdf=srdf, packages=parse_packages(package), collision=True,
                      trust_xacro=trust_xacro)
     built = build_mjcf(hand)
     try:
         compiled = compile_model(built.xml)
     except ValueError as exc:
-        raise EegraspError(f"{profile}: {exc}") from None
-    write_atomic(mjcf, built.xml)
+        raise InputError.at(profile, "MuJoCo model", " ".join(str(exc).split()),
+                            "check the hand's collision geometry and inertias") from None
+    write_output(mjcf_path, built.xml)
     for w in (*hand.warnings, *built.warnings):
         sys.stderr.write(f"eegrasp: warning: {w}\n")
-    sys.stdout.write(dumps(model_summary(built, compiled, mjcf)) + "\n")
+    sys.stdout.write(dumps(model_summary(built, compiled, Path(mjcf))) + "\n")

@@ -83,6 +83,9 @@ class EmulatorConfig:
         angles = contact_angles_from_file(str(contact_plan)) if contact_plan is not None else {}
         angles.update(_motor_angles(contact, "--contact"))
         _check_link_faults(drop_rx=drop_rx, drop_tx=drop_tx, corrupt_rx=corrupt_rx, corrupt_tx=corrupt_tx)
+        _check_emulator_numbers(seed=seed, motors=motors, proto=proto, delay_ms=delay_ms, throughput=throughput,
+                                stall_after=stall_after, vanish_after=vanish_after, reset_after=reset_after,
+                                fault_s=None if fault_at is None else fault_at[0], model=model)
         if not 0 <= sensors <= 11:
             raise InputError.at("--sensors", str(sensors), "the HERI II has at most 11 sensors", "use 0-11")
         if not 50 <= watchdog_ms <= 2000:
@@ -138,6 +141,34 @@ def _fault(fault_at: tuple[float | None, str] | None) -> tuple[float, str] | Non
     if code not in FAULT_CODES:
         raise InputError.at("--fault-at", code, "unknown fault", "use one of " + ", ".join(FAULT_CODES))
     return (float(fault_at[0]), code)
+
+
+MAX_EMULATED_MOTORS = 16  # a STATE frame of more motors would not fit HSP/1's 512-byte payload
+
+
+def _check_emulator_numbers(*, seed: int, motors: int, proto: int, delay_ms: float, throughput: int | None,
+                            stall_after: float | None, vanish_after: float | None, reset_after: int | None,
+                            fault_s: float | None, model: str) -> None:
+    """Every numeric `eegrasp emulate` option inside its domain (one line, exit 2) before the pty opens."""
+    import math
+
+    if not 0 <= seed < 2**63:
+        raise InputError.at("--seed", str(seed), "seed out of range", "use an integer from 0 to 2**63 - 1")
+    if not 1 <= motors <= MAX_EMULATED_MOTORS:
+        raise InputError.at("--motors", str(motors), f"outside 1-{MAX_EMULATED_MOTORS}", "use e.g. 4 (HERI II)")
+    if not 0 <= proto <= 255:
+        raise InputError.at("--proto", str(proto), "not a protocol byte", "use 0-255 (HSP/1 is 1)")
+    if not (math.isfinite(delay_ms) and 0 <= delay_ms <= 10_000):
+        raise InputError.at("--delay-ms", str(delay_ms), "outside 0-10000 ms", "give a finite delay")
+    if throughput is not None and not 100 <= throughput <= 100_000_000:
+        raise InputError.at("--throughput", str(throughput), "outside 100-100000000 bit/s", "give a line rate")
+    for name, v in (("--stall-after", stall_after), ("--vanish-after", vanish_after), ("--fault-at", fault_s)):
+        if v is not None and not (math.isfinite(v) and 0 <= v <= 86_400):
+            raise InputError.at(name, str(v), "not a time from 0 to 86400 s", "give seconds")
+    if reset_after is not None and not 1 <= reset_after <= 10**9:
+        raise InputError.at("--reset-after", str(reset_after), "not a frame count from 1", "give e.g. 50")
+    if not (0 < len(model) <= 32 and model.isascii() and model.isprintable()):
+        raise InputError.at("--model", repr(model)[:40], "not 1-32 printable ASCII characters", "use e.g. HERI-II-SIM")
 
 
 def _describe(rec: dict) -> str:

@@ -304,12 +304,17 @@ def _check_mimics(joints: list[Joint], raw_by_name: dict[str, RawJoint], file: o
     for j in joints:
         if j.mimic is None or j.mimic.expression is None:
             continue
-        xs = np.linspace(-1.0, 1.0, 9)
-        v, _ = j.mimic.expression.value_and_derivative(xs)
-        if np.all(~np.isfinite(v)):
+        src = by_name[j.mimic.joint]
+        lo, hi = (-math.pi, math.pi) if src.continuous else (src.lower, src.upper)
+        xs = np.unique(np.concatenate([np.linspace(lo, hi, 65), np.clip(np.linspace(-1.0, 1.0, 9), lo, hi)]))
+        with np.errstate(all="ignore"):
+            v, _ = j.mimic.expression.value_and_derivative(xs)
+        bad = ~np.isfinite(v)
+        if np.any(bad):
             raise InputError.at(file, f"{raw_by_name[j.name].place}.mimic",
-                                f"nlFunPos {j.mimic.expression.text!r} of joint {j.name!r} is undefined (NaN)",
-                                "check the expression's domain")
+                                f"nlFunPos {j.mimic.expression.text!r} of joint {j.name!r} is undefined (NaN or "
+                                f"infinite) at {src.name} = {float(xs[bad][0]):.4g}, inside its range "
+                                f"[{lo:.4g}, {hi:.4g}]", "check the expression's domain over the whole joint range")
 
 
 def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, tuple[Shape, ...]]:

@@ -11,21 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from eegrasp.errors import InputError
-from eegrasp.jsonio import probe_writable
-
-
-def _check_output_file(path: Path) -> None:
-    """Fail early when the JSON output file cannot be written (missing or read-only folder)."""
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise InputError.at(path, None, "is a directory", "give a file name for --format json")
-    if not parent.is_dir():
-        raise InputError.at(path, None, f"folder {parent} does not exist", "create it or choose another -o")
-    try:
-        probe_writable(parent)
-    except OSError as exc:
-        raise InputError.at(path, None, f"cannot write here: {exc.strerror}", "choose a writable -o") from None
+from eegrasp.outputs import check_output, write_output
 
 
 class _Bar:
@@ -47,7 +33,7 @@ class _Bar:
         self.progress.update(self.tasks[stage], completed=done, total=total)
 
 
-def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None, packages: dict[str, Path],
+def run_extract(profile: Path, fmt: str, output: Path | str | None, srdf: Path | None, packages: dict[str, Path],
                 collision: bool, quiet: bool, settings: dict[str, Any], trust_xacro: bool = False) -> None:
     """Run `eegrasp extract` end to end (see docs/extract.md)."""
     from eegrasp.hand import load_hand
@@ -57,11 +43,12 @@ def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None,
 
     s = ExtractSettings(**settings)
     s.validate()
+    out_file = None
     if output is not None:
         if fmt == "json":
-            _check_output_file(output)
+            out_file = check_output(output, "-o")
         else:
-            check_writable_dir(output)
+            check_writable_dir(Path(output))
     hand = load_hand(profile, srdf=srdf, packages=packages, collision=collision, trust_xacro=trust_xacro)
     for w in hand.warnings:
         sys.stderr.write(f"eegrasp: warning: {w}\n")
@@ -79,14 +66,13 @@ def run_extract(profile: Path, fmt: str, output: Path | None, srdf: Path | None,
         if output is None:
             sys.stdout.write(text)
         else:
-            from eegrasp.jsonio import write_atomic
-
-            write_atomic(output, text)
+            assert out_file is not None
+            write_output(out_file, text)
     else:
         assert output is not None
         run = dict(pset.meta)
         run["empty_types"] = list(pset.empty_types)
-        write_rosee_dir(pset, output, run)
+        write_rosee_dir(pset, Path(output), run)
     if not quiet:
         counts: dict[str, int] = {}
         for p in pset.available:

@@ -541,10 +541,19 @@ def build_mjcf(
     )
 
 
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warnings as Python warnings (one eegrasp line each on the CLI) instead of stdout and a
+    MUJOCO_LOG.TXT in the working folder."""
+    import warnings
+
+    warnings.warn(f"MuJoCo: {' '.join(str(message).split())}", RuntimeWarning, stacklevel=1)
+
+
 def compile_model(xml: str) -> Any:
     """Compile an MJCF string with MuJoCo, turning its error into a ValueError with the message."""
     import mujoco
 
+    mujoco.set_mju_user_warning(_mujoco_warning)
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from eegrasp.sim.mjcf import MjcfModel
+from eegrasp.sim.mjcf import MjcfModel, compile_model
 from eegrasp.vec import vec3
 
 DISTURBANCE_AXES: tuple[tuple[str, tuple[float, float, float]], ...] = (
@@ -351,7 +351,7 @@ def run_scenario(
     tl = timeline or Timeline()
     crit = criteria or Criteria()
     t0 = time.perf_counter()
-    m = mujoco.MjModel.from_xml_string(model.xml)
+    m = compile_model(model.xml)
     d = mujoco.MjData(m)
     compile_time = time.perf_counter() - t0
     if model.object_body is None:

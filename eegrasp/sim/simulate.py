@@ -100,6 +100,21 @@ def _motor_refs(plan: SimPlan, hand: Hand) -> _Refs:
     return _Refs(refs, bool(np.any(refs.final != plan.final) or np.any(refs.pregrasp != plan.pregrasp)))
 
 
+MIN_OBJECT_SIZE_M = 1e-3  # MuJoCo's contacts and inertias need a body of at least a millimetre
+MIN_OBJECT_MASS_KG = 1e-4
+
+
+def check_sim_object(plan: SimPlan, mass: float) -> None:
+    """Refuse an object MuJoCo cannot simulate (tiny, massless, non-finite) with one line naming the plan."""
+    a = np.asarray(plan.a, dtype=float)
+    if not (np.all(np.isfinite(a)) and float(a.min()) >= MIN_OBJECT_SIZE_M):
+        raise InputError.at(plan.path, "object.a", f"semi-axes {a.tolist()} m are under {MIN_OBJECT_SIZE_M} m",
+                            "simulate objects of at least a millimetre")
+    if not (np.isfinite(mass) and mass >= MIN_OBJECT_MASS_KG):
+        raise InputError.at(plan.path, "object.mass", f"mass {mass} kg is under {MIN_OBJECT_MASS_KG} kg",
+                            "give the object a mass (or a load) MuJoCo can simulate")
+
+
 def simulate_plan(
     plan: SimPlan,
     hand: Hand,
@@ -116,6 +131,7 @@ def simulate_plan(
     check_motors(plan, hand, profile)
     warnings: list[str] = list(hand.warnings)
     mass, mass_source = object_mass(plan, opt.density)
+    check_sim_object(plan, mass)
     g, g_source = gravity_vector(plan)
     settings = SimSettings(
         timestep=opt.timestep,
