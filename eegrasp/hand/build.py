@@ -202,15 +202,6 @@ def _build_joints(raw: RawModel, warnings: list[str]) -> tuple[list[str], list[R
     return order_links, order_joints
 
 
-def check_tree(raw: RawModel) -> None:
-    """Refuse a model that is not one tree (cycles, two parents, loose links) before anything walks it.
-
-    Every walk up `parent_joint` (SRDF chains, finger inference, depths) assumes a tree; on a joint
-    cycle it would loop for ever, so readers call this first.
-    """
-    _build_joints(raw, [])
-
-
 def _make_joint(j: RawJoint, file: object) -> Joint:
     place = j.place
     if j.type in ("floating", "planar"):
@@ -347,7 +338,11 @@ def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, 
 
 
 def validate_tree(raw: RawModel) -> None:
-    """Check the tree (one root, no cycles), every joint and the mimic couplings, as `assemble` does."""
+    """Check the tree (one root, no cycles), every joint and the mimic couplings, as `assemble` does.
+
+    Every walk up the parent joints (SRDF chains, finger inference, depths) assumes a tree; on a joint
+    cycle it would loop for ever, so readers call this before walking.
+    """
     _, raw_joints = _build_joints(raw, [])
     _check_mimics([_make_joint(j, raw.file) for j in raw_joints], {j.name: j for j in raw_joints}, raw.file)
 

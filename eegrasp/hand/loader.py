@@ -70,10 +70,10 @@ def _urdf_raw(text: str, file: Path, packages: dict[str, Path]) -> RawModel:
 
 def _with_srdf(raw: RawModel, srdf_path: Path | None, spec: HandSpec, mode: str, source: Path) -> HandSpec:
     """Apply SRDF passive joints and, when the spec has no fingers, SRDF fingers."""
-    from eegrasp.hand.build import check_tree
+    from eegrasp.hand.build import validate_tree
     from eegrasp.hand.urdf import parse_srdf, srdf_fingers
 
-    check_tree(raw)  # the SRDF chain walk below would loop for ever on a joint cycle
+    validate_tree(raw)  # the SRDF chain walk below would loop for ever on a joint cycle
     if srdf_path is None:
         return spec
     srdf = parse_srdf(read_text(srdf_path, "SRDF"), srdf_path)
