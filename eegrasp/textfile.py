@@ -156,3 +156,32 @@ def load_yaml(path: str | os.PathLike[str], what: str = "file", max_bytes: int =
     if data is None:
         raise InputError.at(p, None, f"empty file: the {what} has only comments", "write its description into it")
     return data
+
+
+def parse_json(text: str, source: object, fix: str = "fix the JSON") -> Any:
+    """Parse JSON strictly: duplicate keys, NaN/Infinity, deep nesting and 5,000-digit integers are
+    one-line InputErrors naming `source` (the standard library accepts the first two silently and
+    raises RecursionError / ValueError on the others)."""
+    import json
+
+    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in items:
+            if k in out:
+                raise InputError.at(source, f"key {k!r}", "duplicate key (JSON readers disagree on which wins)",
+                                    "keep one of them")
+            out[k] = v
+        return out
+
+    def constant(name: str) -> Any:
+        raise InputError.at(source, None, f"{name} is not valid JSON", "write finite numbers")
+
+    try:
+        return json.loads(text, object_pairs_hook=pairs, parse_constant=constant)
+    except json.JSONDecodeError as exc:
+        raise InputError.at(source, f"line {exc.lineno}", f"malformed JSON: {exc.msg}", fix) from None
+    except RecursionError:
+        raise InputError.at(source, None, "JSON nested too deeply", "flatten the document") from None
+    except ValueError as exc:  # int() of more than 4300 digits
+        raise InputError.at(source, None, f"JSON value out of range: {' '.join(str(exc).split())[:120]}",
+                            "write numbers of reasonable size") from None

@@ -56,7 +56,7 @@ def test_macro_bomb_bounded(tmp_path: Path, capsys) -> None:
         f'<xacro:macro name="m{i + 1}"><xacro:m{i}/><xacro:m{i}/></xacro:macro>' for i in range(30))
     text = XACRO.replace('<link name="base"/>', macros + '<xacro:m30/><link name="base"/>').replace("${EXPR}", "1")
     code, out, err = check_main(["check", str(_write(tmp_path, text))], capsys)
-    assert_one_line_error(code, out, err, "20000 macro calls")
+    assert_one_line_error(code, out, err, "5000 macro calls")
 
 
 @pytest.mark.parametrize("body", ['<xacro:macro name="r"><xacro:r/></xacro:macro><xacro:r/>',

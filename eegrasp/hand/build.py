@@ -202,6 +202,10 @@ def _build_joints(raw: RawModel, warnings: list[str]) -> tuple[list[str], list[R
     return order_links, order_joints
 
 
+MAX_OFFSET_M = 10.0  # a joint more than 10 m from its parent is a unit error, and overflows FK downstream
+MAX_LIMIT = 1e6
+
+
 def _make_joint(j: RawJoint, file: object) -> Joint:
     place = j.place
     if j.type in ("floating", "planar"):
@@ -218,6 +222,12 @@ def _make_joint(j: RawJoint, file: object) -> Joint:
     for vec, what in ((j.xyz, "origin xyz"), (j.rpy, "origin rpy"), (j.axis, "axis")):
         if len(vec) != 3 or not all(math.isfinite(float(c)) for c in vec):
             raise InputError.at(file, place, f"{what} {list(vec)} must be three finite numbers", f"fix the {what}")
+    if max(abs(float(c)) for c in j.xyz) > MAX_OFFSET_M:
+        raise InputError.at(file, place, f"origin xyz {list(j.xyz)} is more than {MAX_OFFSET_M} m from the parent",
+                            "give the origin in metres")
+    for v, what in ((j.lower, "lower limit"), (j.upper, "upper limit")):
+        if v is not None and abs(v) > MAX_LIMIT:
+            raise InputError.at(file, place, f"{what} {v} is beyond ±{MAX_LIMIT:g}", "give the limit in rad or m")
     axis = np.asarray(j.axis, dtype=float)
     norm = float(np.linalg.norm(axis))
     if jt in ("revolute", "continuous", "prismatic"):

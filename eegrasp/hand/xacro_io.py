@@ -18,7 +18,7 @@ from typing import Any
 
 from eegrasp.errors import InputError
 
-MAX_MACRO_CALLS = 20_000
+MAX_MACRO_CALLS = 5_000
 MAX_ELEMENTS = 1_000_000
 MAX_INCLUDES = 500
 MAX_TEXT_PRODUCED = 64 * 1024 * 1024

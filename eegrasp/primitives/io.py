@@ -7,7 +7,6 @@ against the hand, so a planner never combines primitives of another hand.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -170,6 +169,7 @@ def load_primitives(path: str | os.PathLike[str], hand: Hand) -> PrimitiveSet:
     """Read primitives for `hand` from our JSON file or a ROSEE folder (validated, hand order)."""
     from eegrasp.hand.files import read_text
     from eegrasp.primitives.rosee import read_rosee_dir
+    from eegrasp.textfile import parse_json
 
     p = Path(path)
     if p.is_dir():
@@ -177,16 +177,13 @@ def load_primitives(path: str | os.PathLike[str], hand: Hand) -> PrimitiveSet:
         run_file = p / "eegrasp-run.json"
         meta: dict[str, Any] = {"source": "rosee"}
         if run_file.is_file():
-            try:
-                meta = dict(json.loads(read_text(run_file, "run record")))
-            except (json.JSONDecodeError, TypeError, ValueError):
-                raise InputError.at(run_file, None, "malformed JSON", "regenerate it with eegrasp extract") from None
+            record = parse_json(read_text(run_file, "run record"), run_file, "regenerate it with eegrasp extract")
+            if not isinstance(record, dict):
+                raise InputError.at(run_file, None, "malformed JSON: not an object",
+                                    "regenerate it with eegrasp extract")
+            meta = dict(record)
         return PrimitiveSet(actuators=tuple(hand.actuators), available=tuple(prims),
                             fingers=tuple(f.name for f in hand.fingers), meta=meta)
     text = read_text(p, "primitives file")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError.at(p, f"line {exc.lineno}", f"malformed JSON: {exc.msg}",
-                            "regenerate it with eegrasp extract") from None
+    doc = parse_json(text, p, "regenerate it with eegrasp extract")
     return from_document(doc, hand, str(p))
