@@ -31,8 +31,9 @@ def init(
     if output is not None:
         if output.exists() and not force:
             raise InputError.at(output, None, "already exists", "pass --force to overwrite it, or pick another -o")
-        if not output.parent.is_dir():
-            raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
+        from eegrasp.outputs import check_output
+
+        check_output(output, "-o")  # the shared rules: folder exists and is writable, not a directory, …
     kind = file_kind(hand_file)
     if kind == "yaml":
         raise InputError.at(hand_file, None, "is already a profile", "give the URDF, xacro or MJCF file it came from")

@@ -9,7 +9,6 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
-from eegrasp.errors import InputError
 
 ViewOpt = Annotated[str, typer.Option("--view", help="Camera: front | side | top | iso.")]
 SizeOpt = Annotated[str, typer.Option("--size", help="Picture size WxH in pixels (PNG).")]
@@ -17,7 +16,7 @@ SizeOpt = Annotated[str, typer.Option("--size", help="Picture size WxH in pixels
 
 def check_output(output: Path) -> None:
     """The output's type and folder, checked before any work (exit 2, nothing written)."""
-    from eegrasp.jsonio import probe_writable
+    from eegrasp.outputs import check_output as check_output_path
     from eegrasp.show.run import output_format
 
     if output_format(output) == "png":
@@ -25,14 +24,7 @@ def check_output(output: Path) -> None:
 
         os.environ.setdefault("MUJOCO_GL", "egl")
         os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
-    folder = output.parent
-    if not folder.is_dir():
-        raise InputError.at(output, None, "its folder does not exist", "create it or pick another -o path")
-    try:
-        probe_writable(folder)
-    except OSError as exc:
-        raise InputError.at(output, None, f"cannot write in {folder} ({exc.strerror})",
-                            "pick a writable folder for -o") from None
+    check_output_path(output, "-o")  # the shared rules: folder exists and is writable, not a directory, …
 
 
 def write_show(input_path: Path, output: Path, view: str, size: str, posture: str | None, hide: list[str] | None,
