@@ -19,19 +19,13 @@ if TYPE_CHECKING:
 
 def parse_wrench(text: str) -> list[float]:
     """Parse `--wrench "fx,fy,fz,mx,my,mz"` (N, N·m, palm frame) into six finite floats."""
-    import math
+    from eegrasp import validate
 
     fix = 'write --wrench "fx,fy,fz,mx,my,mz" in N and N·m, e.g. "0,0,-0.98,0,0,0"'
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 6:
         raise InputError.at("--wrench", repr(text), f"expected 6 numbers, got {len(parts)}", fix)
-    try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        raise InputError.at("--wrench", repr(text), "not a list of numbers", fix) from None
-    if not all(math.isfinite(v) for v in vals):
-        raise InputError.at("--wrench", repr(text), "NaN or infinite value", fix)
-    return vals
+    return list(validate.vector("--wrench", repr(text), parts, 6, text=True, fix=fix))
 
 
 @app.command()

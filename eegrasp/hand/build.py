@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from eegrasp import validate
 from eegrasp.errors import InputError
 from eegrasp.hand.expr import Expression, ExpressionError
 from eegrasp.hand.files import resolve_uri
@@ -136,11 +137,6 @@ def nearest(name: str, choices: list[str] | tuple[str, ...]) -> str:
     return f"did you mean {m[0]!r}?" if m else "use one of: " + ", ".join(list(choices)[:8])
 
 
-def _finite(value: float | None, file: object, place: str, what: str) -> None:
-    if value is not None and not math.isfinite(value):
-        raise InputError.at(file, place, f"{what} is {value}, not a finite number", f"give a finite {what}")
-
-
 def _build_joints(raw: RawModel, warnings: list[str]) -> tuple[list[str], list[RawJoint]]:
     """Check names and the tree; return (links in topological order, joints in topological order)."""
     f = raw.file
@@ -218,7 +214,7 @@ def _make_joint(j: RawJoint, file: object) -> Joint:
     for v, what in ((j.lower, "lower limit"), (j.upper, "upper limit"), (j.velocity, "velocity limit"),
                     (j.effort, "effort limit"), (j.multiplier, "mimic multiplier"), (j.offset, "mimic offset"),
                     (j.rest, "rest position")):
-        _finite(v, file, place, what)
+        validate.optional_number(file, place, v, what)
     for vec, what in ((j.xyz, "origin xyz"), (j.rpy, "origin rpy"), (j.axis, "axis")):
         if len(vec) != 3 or not all(math.isfinite(float(c)) for c in vec):
             raise InputError.at(file, place, f"{what} {list(vec)} must be three finite numbers", f"fix the {what}")

@@ -8,12 +8,12 @@ The format is documented in docs/profiles.md.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from eegrasp import validate
 from eegrasp.errors import InputError
 from eegrasp.hand.build import (
     ActuatorSpec,
@@ -283,19 +283,8 @@ def parse_profile(data: Any, file: Path) -> ProfileM:
         prof = ProfileM.model_validate(data)
     except ValidationError as exc:
         raise validation_error(file, exc) from None
-    _check_finite(data, file, "")
+    validate.finite_tree(file, "", data)
     return prof
-
-
-def _check_finite(node: Any, file: Path, place: str) -> None:
-    if isinstance(node, dict):
-        for k, v in node.items():
-            _check_finite(v, file, f"{place}.{k}" if place else str(k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            _check_finite(v, file, f"{place}[{i}]")
-    elif isinstance(node, float) and not math.isfinite(node):
-        raise InputError.at(file, place, f"value {node} is not a finite number", "give a finite number")
 
 
 def inline_raw(prof: ProfileM, file: Path) -> RawModel:

@@ -7,11 +7,11 @@ SRDF groups by the rules of primitives.md §1.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from eegrasp import validate
 from eegrasp.errors import InputError
 from eegrasp.hand.build import FingerSpec, RawJoint, RawLink, RawModel, RawShape, nearest
 from eegrasp.vec import Vec3, vec3
@@ -40,31 +40,14 @@ def parse_xml(text: str, file: object, what: str) -> _Element:
 def _floats(
     text: str | None, n: int, file: object, place: str, what: str, default: tuple[float, ...]
 ) -> tuple[float, ...]:
-    if text is None:
-        return default
-    parts = text.split()
-    try:
-        vals = tuple(float(p) for p in parts)
-    except ValueError:
-        raise InputError.at(file, place, f"{what} {text!r} is not {n} numbers", f"write {n} numbers") from None
-    if len(vals) != n:
-        raise InputError.at(file, place, f"{what} {text!r} has {len(vals)} values, expected {n}", f"write {n} numbers")
-    if not all(math.isfinite(v) for v in vals):
-        raise InputError.at(file, place, f"{what} {text!r} is not finite", "use finite numbers")
-    return vals
+    """An optional attribute of `n` numbers (`xyz="0 0 1"`), or `default` when absent."""
+    return default if text is None else validate.vector(file, place, text, n, text=True, what=what)
 
 
 def _float(el: _Element, attr: str, file: object, place: str) -> float | None:
+    """An optional numeric attribute (`lower="0"`), None when absent."""
     v = el.get(attr)
-    if v is None:
-        return None
-    try:
-        out = float(v)
-    except ValueError:
-        raise InputError.at(file, f"{place}.{attr}", f"{attr}={v!r} is not a number", "write a number") from None
-    if not math.isfinite(out):
-        raise InputError.at(file, f"{place}.{attr}", f"{attr}={v!r} is not finite", f"give a finite {attr}")
-    return out
+    return None if v is None else validate.number(file, f"{place}.{attr}", v, text=True, what=attr)
 
 
 def _origin(el: _Element, file: object, place: str) -> tuple[Vec3, Vec3]:

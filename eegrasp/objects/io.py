@@ -8,7 +8,6 @@ field and the fix.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from eegrasp import rotations
+from eegrasp import rotations, validate
 from eegrasp.constants import GRAVITY
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
@@ -113,52 +112,6 @@ def read_yaml(path: Path) -> Any:
     return load_yaml(path, "object file", max_bytes=MAX_BYTES)
 
 
-def _check_keys(src: object, place: str, data: dict, allowed: tuple[str, ...]) -> None:
-    """Reject unknown keys, suggesting the nearest known one."""
-    for key in data:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.5)
-            fix = f"did you mean {close[0]!r}?" if close else f"known fields: {', '.join(allowed)}"
-            raise InputError.at(src, f"{place}{key}", "unknown field", fix)
-
-
-def _mapping(src: object, place: str | None, value: Any) -> dict:
-    """Require a YAML mapping."""
-    if not isinstance(value, dict):
-        raise InputError.at(
-            src, place, f"expected a mapping, got {type(value).__name__}", "write it as `key: value` lines"
-        )
-    return value
-
-
-def _number(src: object, place: str, value: Any) -> float:
-    """Require a finite real number (not a bool, not a string, not NaN/inf)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError.at(src, place, f"expected a number, got {value!r}", "write a plain number")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InputError.at(src, place, f"{value!r} is not a finite number", "give a finite value")
-    return v
-
-
-def _vector(src: object, place: str, value: Any, n: int) -> np.ndarray:
-    """Require a list of n finite numbers."""
-    if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise InputError.at(
-            src, place, f"expected a list of {n} numbers, got {value!r}", f"write [{', '.join(['v'] * n)}]"
-        )
-    return np.array([_number(src, f"{place}[{i}]", v) for i, v in enumerate(value)])
-
-
-def _unit(src: object, place: str, value: Any, table: dict[str, float]) -> float:
-    """Look a unit name up, suggesting the nearest one when unknown."""
-    if not isinstance(value, str) or value not in table:
-        close = difflib.get_close_matches(str(value), table, n=1, cutoff=0.3)
-        fix = f"use one of {', '.join(table)}" + (f" (did you mean {close[0]!r}?)" if close else "")
-        raise InputError.at(src, place, f"unknown unit {value!r}", fix)
-    return table[value]
-
-
 def convention_sequence(src: object, place: str, value: Any) -> str:
     """Map a convention name to a scipy Euler sequence: zyz → 'ZYZ', rpy → 'xyz', else as written."""
     if isinstance(value, str):
@@ -192,8 +145,8 @@ def _check_rotation(src: object, place: str, R: np.ndarray) -> np.ndarray:
 
 def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[float, float, float], str]:
     """Parse a rotation mapping: euler (+unit, convention), matrix, or quaternion (+order)."""
-    rot = _mapping(src, place, data)
-    _check_keys(src, place + ".", rot, ROT_KEYS)
+    rot = validate.mapping(src, place, data)
+    validate.known_keys(src, place + ".", rot, ROT_KEYS)
     given = [k for k in ("euler", "matrix", "quaternion") if k in rot]
     if len(given) != 1:
         raise InputError.at(
@@ -206,12 +159,12 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
     if given[0] == "euler":
         if "order" in rot:
             raise InputError.at(src, f"{place}.order", "only for a quaternion", "remove it")
-        ang = _vector(src, f"{place}.euler", rot["euler"], 3)
+        ang = np.array(validate.vector(src, f"{place}.euler", rot["euler"], 3))
         if "unit" not in rot:
             raise InputError.at(
                 src, f"{place}.unit", "missing: Euler angles need their unit", "add unit: deg or rad"
             )
-        scale = _unit(src, f"{place}.unit", rot["unit"], ANGLE_UNITS)
+        scale = validate.choice(src, f"{place}.unit", rot["unit"], ANGLE_UNITS, "unit")
         if "convention" not in rot:
             raise InputError.at(
                 src,
@@ -233,10 +186,10 @@ def _rotation(src: object, place: str, data: Any) -> tuple[np.ndarray, tuple[flo
             raise InputError.at(
                 src, f"{place}.matrix", "expected 3 rows of 3 numbers", "write [[…], […], […]]"
             )
-        R = np.stack([_vector(src, f"{place}.matrix[{i}]", row, 3) for i, row in enumerate(m)])
+        R = np.stack([np.array(validate.vector(src, f"{place}.matrix[{i}]", row, 3)) for i, row in enumerate(m)])
         R = _check_rotation(src, f"{place}.matrix", R)
     else:
-        q = _vector(src, f"{place}.quaternion", rot["quaternion"], 4)
+        q = np.array(validate.vector(src, f"{place}.quaternion", rot["quaternion"], 4))
         order = rot.get("order", "xyzw")
         if order not in ("xyzw", "wxyz"):
             raise InputError.at(
@@ -302,8 +255,8 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
     """Read and validate an object YAML file (optionally overriding its pose) into an ObjectSpec."""
     path = Path(path)
     src = path
-    data = _mapping(src, None, read_yaml(path))
-    _check_keys(src, "", data, TOP_KEYS)
+    data = validate.mapping(src, None, read_yaml(path))
+    validate.known_keys(src, "", data, TOP_KEYS)
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
         raise InputError.at(
@@ -318,7 +271,7 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
     if has_lambda:
         for k in ("superquadric", "pose"):
             data.pop(k, None)
-        lam = _vector(src, "lambda", data["lambda"], 11)
+        lam = np.array(validate.vector(src, "lambda", data["lambda"], 11))
         if "lambda_units" not in data:
             raise InputError.at(
                 src,
@@ -326,16 +279,16 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
                 "missing: the compact form must state its units",
                 "add lambda_units: {size: cm, position: m, angles: deg} (the paper's)",
             )
-        lu = _mapping(src, "lambda_units", data["lambda_units"])
-        _check_keys(src, "lambda_units.", lu, LAMBDA_UNIT_KEYS)
+        lu = validate.mapping(src, "lambda_units", data["lambda_units"])
+        validate.known_keys(src, "lambda_units.", lu, LAMBDA_UNIT_KEYS)
         for k in LAMBDA_UNIT_KEYS:
             if k not in lu:
                 raise InputError.at(
                     src, f"lambda_units.{k}", "missing", "state it, e.g. size: cm, position: m, angles: deg"
                 )
-        ls = _unit(src, "lambda_units.size", lu["size"], LENGTH_UNITS)
-        lp = _unit(src, "lambda_units.position", lu["position"], LENGTH_UNITS)
-        la = _unit(src, "lambda_units.angles", lu["angles"], ANGLE_UNITS)
+        ls = validate.choice(src, "lambda_units.size", lu["size"], LENGTH_UNITS, "unit")
+        lp = validate.choice(src, "lambda_units.position", lu["position"], LENGTH_UNITS, "unit")
+        la = validate.choice(src, "lambda_units.angles", lu["angles"], ANGLE_UNITS, "unit")
         seq = convention_sequence(src, "lambda_convention", data.get("lambda_convention", "zyz"))
         _sizes(src, "lambda", lam[:3])
         warnings += _exponent_checks(src, "lambda", lam[3:5], start=3)
@@ -353,8 +306,8 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
                 "missing",
                 "add superquadric: {size, exponents, unit} or the compact lambda form",
             )
-        sqd = _mapping(src, "superquadric", data["superquadric"])
-        _check_keys(src, "superquadric.", sqd, SQ_KEYS)
+        sqd = validate.mapping(src, "superquadric", data["superquadric"])
+        validate.known_keys(src, "superquadric.", sqd, SQ_KEYS)
         for k in SQ_KEYS:
             if k not in sqd:
                 raise InputError.at(
@@ -367,11 +320,11 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
                         "unit": "add unit: m, cm or mm",
                     }[k],
                 )
-        a = _vector(src, "superquadric.size", sqd["size"], 3)
+        a = np.array(validate.vector(src, "superquadric.size", sqd["size"], 3))
         _sizes(src, "superquadric.size", a)
-        eps = _vector(src, "superquadric.exponents", sqd["exponents"], 2)
+        eps = np.array(validate.vector(src, "superquadric.exponents", sqd["exponents"], 2))
         warnings += _exponent_checks(src, "superquadric.exponents", eps)
-        a = a * _unit(src, "superquadric.unit", sqd["unit"], LENGTH_UNITS)
+        a = a * validate.choice(src, "superquadric.unit", sqd["unit"], LENGTH_UNITS, "unit")
         if "pose" not in data and pose_override is None:
             raise InputError.at(
                 src,
@@ -379,32 +332,32 @@ def load_object(path: str | Path, pose_override: Pose | str | None = None) -> Ob
                 "missing: the object needs a pose in the palm frame",
                 "add pose: {position: [x, y, z], unit: m, rotation: {...}} or pass --pose",
             )
-        pd = _mapping(src, "pose", data.get("pose", {"position": [0, 0, 1], "unit": "m"}))
-        _check_keys(src, "pose.", pd, POSE_KEYS)
+        pd = validate.mapping(src, "pose", data.get("pose", {"position": [0, 0, 1], "unit": "m"}))
+        validate.known_keys(src, "pose.", pd, POSE_KEYS)
         if "position" not in pd:
             raise InputError.at(src, "pose.position", "missing", "add position: [x, y, z]")
-        pos = _vector(src, "pose.position", pd["position"], 3)
+        pos = np.array(validate.vector(src, "pose.position", pd["position"], 3))
         if "unit" not in pd:
             raise InputError.at(src, "pose.unit", "missing: the position needs its unit", "add unit: m")
-        pos = pos * _unit(src, "pose.unit", pd["unit"], LENGTH_UNITS)
+        pos = pos * validate.choice(src, "pose.unit", pd["unit"], LENGTH_UNITS, "unit")
         if "rotation" in pd:
             R, euler, seq = _rotation(src, "pose.rotation", pd["rotation"])
         else:
             R, euler, seq = np.eye(3), (0.0, 0.0, 0.0), "ZYZ"
     mass = None
     if "mass" in data and data["mass"] is not None:
-        mass = _number(src, "mass", data["mass"])
+        mass = validate.number(src, "mass", data["mass"])
         if mass <= 0:
             raise InputError.at(
                 src, "mass", f"mass {mass:g} kg must be > 0", "give the mass in kg or remove it"
             )
     gravity = np.array([0.0, 0.0, -STANDARD_GRAVITY])
     if "gravity" in data:
-        gravity = _vector(src, "gravity", data["gravity"], 3)
-    wrench = _vector(src, "wrench", data["wrench"], 6) if "wrench" in data else None
+        gravity = np.array(validate.vector(src, "gravity", data["gravity"], 3))
+    wrench = np.array(validate.vector(src, "wrench", data["wrench"], 6)) if "wrench" in data else None
     friction = None
     if "friction" in data:
-        friction = _number(src, "friction", data["friction"])
+        friction = validate.number(src, "friction", data["friction"])
         if not 0 < friction <= 10:
             raise InputError.at(src, "friction", f"μ = {friction:g} is out of range",
                                 "give the pad–object friction coefficient, 0 < μ ≤ 10 (rubber on steel: 0.5)")
@@ -432,15 +385,7 @@ def parse_pose(text: str, place: str = "--pose") -> Pose:
         raise InputError.at(
             place, repr(text), f"expected 6 numbers and an optional convention, got {len(parts)} items", fix
         )
-    vals = []
-    for i, p in enumerate(parts[:6]):
-        try:
-            v = float(p)
-        except ValueError:
-            raise InputError.at(place, repr(text), f"item {i + 1} ({p!r}) is not a number", fix) from None
-        if not math.isfinite(v):
-            raise InputError.at(place, repr(text), f"item {i + 1} ({p!r}) is not finite", fix)
-        vals.append(v)
+    vals = validate.vector(place, repr(text), parts[:6], 6, text=True, fix=fix)
     seq = convention_sequence(place, repr(text), parts[6] if len(parts) == 7 else "zyz")
     R = rotations.from_euler(seq, np.radians(vals[3:]))
     return Pose(np.array(vals[:3]), R, (vals[3], vals[4], vals[5]), seq)

@@ -7,7 +7,6 @@ against the hand, so a planner never combines primitives of another hand.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from eegrasp import validate
 from eegrasp.errors import InputError
 from eegrasp.primitives.model import (
     PRIMITIVE_TYPES,
@@ -133,12 +133,8 @@ def from_document(doc: Any, hand: Hand, src: str = "<json>") -> PrimitiveSet:
             pos = st.get("positions") if isinstance(st, Mapping) else None
             if not isinstance(pos, Mapping) or set(pos) != set(hand_acts):
                 raise _err(src, f"{sp}.positions", "must map every actuator of the hand to a number")
-            vals = []
-            for a in hand_acts:
-                v = pos[a]
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                    raise _err(src, f"{sp}.positions.{a}", f"not a finite number: {v!r}")
-                vals.append(float(v))
+            vals = [validate.number(src, f"{sp}.positions.{a}", pos[a], fix="regenerate it with eegrasp extract")
+                    for a in hand_acts]
             opt = st.get("optional", {})
             if not isinstance(opt, Mapping):
                 raise _err(src, f"{sp}.optional", "not an object")

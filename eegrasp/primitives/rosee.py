@@ -15,6 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from eegrasp import validate
 from eegrasp.errors import InputError
 from eegrasp.jsonio import probe_writable
 from eegrasp.primitives.model import (
@@ -204,20 +205,6 @@ def load_yaml_text(text: str, source: str = "<yaml>") -> Any:
     return parse_yaml(text, source, sequence_keys=True, prefix="malformed YAML", fix="fix or regenerate the file")
 
 
-def _num(v: Any, src: str, place: str) -> float:
-    """A number from a one-element list or a scalar."""
-    if isinstance(v, (list, tuple)):
-        if len(v) != 1:
-            raise InputError.at(src, place, f"expected a one-element list, got {len(v)} values",
-                                "write e.g. [0.5]")
-        v = v[0]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError.at(src, place, f"expected a number, got {v!r}", "write a number")
-    if not math.isfinite(float(v)):
-        raise InputError.at(src, place, "non-finite number", "write a finite number")
-    return float(v)
-
-
 def _positions(m: Any, actuators: Sequence[str], src: str, place: str) -> tuple[float, ...]:
     """A joint map → positions in actuator order; every actuator must be present, no others."""
     if not isinstance(m, Mapping):
@@ -229,7 +216,7 @@ def _positions(m: Any, actuators: Sequence[str], src: str, place: str) -> tuple[
     missing = [a for a in actuators if a not in m]
     if missing:
         raise InputError.at(src, place, f"actuator {missing[0]!r} is missing", "regenerate the file for this hand")
-    return tuple(_num(m[a], src, f"{place}.{a}") for a in actuators)
+    return tuple(validate.one_number(src, f"{place}.{a}", m[a]) for a in actuators)
 
 
 def parse_entries(
