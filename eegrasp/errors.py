@@ -79,6 +79,12 @@ class Interrupted(EegraspError):  # noqa: N818 - the name users read
     exit_code = 130
 
 
+class Terminated(Interrupted):
+    """The run was stopped by SIGTERM (exit 143 = 128 + 15); handled like Ctrl-C: STOP, log closed."""
+
+    exit_code = 143
+
+
 EXIT_CODES: dict[int, str] = {
     0: "success",
     1: "internal error (a bug: please report it with the log)",
@@ -90,4 +96,5 @@ EXIT_CODES: dict[int, str] = {
     7: "device reset during the run",
     8: "dataset: some jobs failed (recorded in the manifest; the others are written)",
     130: "interrupted (Ctrl-C)",
+    143: "terminated (SIGTERM); the hand was told STOP",
 }

@@ -11,6 +11,19 @@ import typer
 from eegrasp.cli.app import app
 from eegrasp.errors import InputError
 
+MAX_WAIT_S = 3600.0
+
+
+def _check_numbers(rate: float, wait_for_device: float) -> None:
+    """Options that must be finite before anything divides by them or waits on them (exit 2, no log)."""
+    import math
+
+    if not (math.isfinite(rate) and 10 <= rate <= 500):
+        raise InputError.at("--rate", str(rate), "outside 10–500 Hz", "use e.g. --rate 100")
+    if not (math.isfinite(wait_for_device) and 0 <= wait_for_device <= MAX_WAIT_S):
+        raise InputError.at("--wait-for-device", str(wait_for_device), f"not a time from 0 to {MAX_WAIT_S:g} s",
+                            "give the seconds to keep retrying, e.g. 10")
+
 
 @app.command()
 def send(
@@ -53,6 +66,7 @@ def send(
     """Stream a plan to a HERI II over HSP/1; by default the hand then holds the grasp."""
     from eegrasp.driver.session import SendOptions, run_send
 
+    _check_numbers(rate, wait_for_device)
     if not port:
         raise InputError.at("send", "--port", "no serial port given", "add --port /dev/ttyUSB0")
     if plan is None and not release_only:

@@ -17,8 +17,13 @@ from eegrasp.errors import InputError
 
 
 def default_log_path() -> Path:
-    """`eegrasp-send-<UTC yyyymmddThhmmssZ>.jsonl` in the working folder."""
-    return Path(f"eegrasp-send-{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}.jsonl")
+    """`eegrasp-send-<UTC yyyymmddThhmmssZ>-<pid>.jsonl` in the working folder.
+
+    The process id keeps two `send`s started in the same second in one folder from colliding.
+    """
+    import os
+
+    return Path(f"eegrasp-send-{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}-{os.getpid()}.jsonl")
 
 
 class RunLog:

@@ -39,6 +39,7 @@ from eegrasp.errors import (
     InputError,
     Interrupted,
     LinkError,
+    Terminated,
 )
 
 BAUDS = (115200, 460800, 921600, 1_000_000)
@@ -145,6 +146,7 @@ class Session:
         self.enabled = False
         self.watchdog_armed = False
         self.interrupted = 0
+        self.terminated = False
         self.last_told = "nothing (no frame sent)"
         self.last_sent_seq: int | None = None
         self.last_setpoint_seq: int | None = None
@@ -173,9 +175,10 @@ class Session:
         o = self.o
         self.log = RunLog(o.log or default_log_path())
         code = 1
-        old_handler = None
+        old_handler = old_term = None
         if threading.current_thread() is threading.main_thread():
             old_handler = signal.signal(signal.SIGINT, self._on_sigint)
+            old_term = signal.signal(signal.SIGTERM, self._on_sigterm)
         try:
             self._run()
             code = 0
@@ -205,6 +208,8 @@ class Session:
         finally:
             if old_handler is not None:
                 signal.signal(signal.SIGINT, old_handler)
+            if old_term is not None:
+                signal.signal(signal.SIGTERM, old_term)
             self._end(code)
 
     def _safe_end(self, exc: EegraspError) -> None:
@@ -267,6 +272,11 @@ class Session:
         self.interrupted += 1
         if self.interrupted > 1:
             raise KeyboardInterrupt
+
+    def _on_sigterm(self, signum, frame) -> None:
+        """SIGTERM: like a first Ctrl-C (tell the hand STOP, close the log with its end record), exit 143."""
+        self.terminated = True
+        self._on_sigint(signum, frame)
 
     # ------------------------------------------------------------------------------ the run
     def _run(self) -> None:
@@ -518,6 +528,8 @@ class Session:
     def _raise_pending(self) -> None:
         """Raise a failure found by the reader, a vanished port or an interrupt."""
         if self.interrupted:
+            if self.terminated:
+                raise Terminated("terminated (SIGTERM)")
             raise Interrupted("interrupted (Ctrl-C)")
         if self.failure is not None:
             raise self.failure

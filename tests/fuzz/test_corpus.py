@@ -162,6 +162,9 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "opt-grid-points": lambda d: ["extract", TWO, "--grid-points", "100000"],
     "opt-unknown": lambda d: ["plan", TWO, SPHERE, "--no-such-option"],
     "opt-missing-argument": lambda d: ["plan", TWO],
+    "send-rate-nan": lambda d: ["send", str(PLAN_OK), "--port", "noport", "--rate", "nan"],
+    "send-rate-zero": lambda d: ["send", str(PLAN_OK), "--port", "noport", "--rate", "0"],
+    "send-wait-nan": lambda d: ["send", str(PLAN_OK), "--port", "noport", "--wait-for-device", "nan"],
     "emulate-seed-negative": lambda d: ["emulate", "--seed", "-1"],
     "emulate-motors-300": lambda d: ["emulate", "--motors", "300"],
     # --- outputs
