@@ -56,3 +56,19 @@ def test_default_log_names_differ_between_processes(tmp_path: Path) -> None:
     names = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env(),
                             cwd=tmp_path).stdout.strip() for _ in range(3)}
     assert len(names) == 3 and all(n.startswith("eegrasp-send-") and n.endswith(".jsonl") for n in names)
+
+
+def test_ctrl_c_in_any_command_is_one_line_exit_130(tmp_path: Path) -> None:
+    """Ctrl-C during a long `extract`: exit 130 with one line, nothing on stdout, no output file."""
+    out = tmp_path / "p.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "eegrasp", "extract", str(REPO / "profiles" / "heri_ii.yaml"), "--quiet", "-o", str(out),
+         "--samples-tight", "200000", "--samples-loose", "200000", "--samples-multi", "200000"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=tmp_path,
+    )
+    time.sleep(2.5)  # inside the hand loading or the sampling
+    proc.send_signal(signal.SIGINT)
+    stdout, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert err.splitlines() == ["eegrasp: interrupted"] and stdout == ""
+    assert not out.exists()

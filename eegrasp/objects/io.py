@@ -251,123 +251,139 @@ def _sizes(src: object, place: str, a: np.ndarray) -> None:
             )
 
 
-def load_object(path: str | Path, pose_override: Pose | str | None = None) -> ObjectSpec:
-    """Read and validate an object YAML file (optionally overriding its pose) into an ObjectSpec."""
-    path = Path(path)
-    src = path
-    data = validate.mapping(src, None, read_yaml(path))
-    validate.known_keys(src, "", data, TOP_KEYS)
-    name = data.get("name", path.stem)
+@dataclass(frozen=True)
+class _Geometry:
+    """The superquadric part of an object file, in SI units, with the rotation as read."""
+
+    a: np.ndarray
+    eps: np.ndarray
+    pos: np.ndarray
+    R: np.ndarray
+    euler: tuple[float, float, float]
+    seq: str
+    warnings: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Loads:
+    """Mass, gravity, explicit wrench and friction of an object file (each optional)."""
+
+    mass: float | None
+    gravity: np.ndarray
+    wrench: np.ndarray | None
+    friction: float | None
+    warnings: tuple[str, ...]
+
+
+def _object_name(src: Path, data: dict[str, Any]) -> str:
+    """`name:` (default: the file stem), a non-empty string."""
+    name = data.get("name", src.stem)
     if not isinstance(name, str) or not name.strip():
-        raise InputError.at(
-            src, "name", f"expected a non-empty string, got {name!r}", "write name: my_object"
-        )
-    warnings: list[str] = []
-    has_lambda = "lambda" in data
-    if has_lambda and ("superquadric" in data or "pose" in data):
-        raise InputError.at(
-            src, "lambda", "give either lambda or superquadric + pose, not both", "remove one of them"
-        )
-    if has_lambda:
-        for k in ("superquadric", "pose"):
-            data.pop(k, None)
-        lam = np.array(validate.vector(src, "lambda", data["lambda"], 11))
-        if "lambda_units" not in data:
-            raise InputError.at(
-                src,
-                "lambda_units",
-                "missing: the compact form must state its units",
-                "add lambda_units: {size: cm, position: m, angles: deg} (the paper's)",
-            )
-        lu = validate.mapping(src, "lambda_units", data["lambda_units"])
-        validate.known_keys(src, "lambda_units.", lu, LAMBDA_UNIT_KEYS)
-        for k in LAMBDA_UNIT_KEYS:
-            if k not in lu:
-                raise InputError.at(
-                    src, f"lambda_units.{k}", "missing", "state it, e.g. size: cm, position: m, angles: deg"
-                )
-        ls = validate.choice(src, "lambda_units.size", lu["size"], LENGTH_UNITS, "unit")
-        lp = validate.choice(src, "lambda_units.position", lu["position"], LENGTH_UNITS, "unit")
-        la = validate.choice(src, "lambda_units.angles", lu["angles"], ANGLE_UNITS, "unit")
-        seq = convention_sequence(src, "lambda_convention", data.get("lambda_convention", "zyz"))
-        _sizes(src, "lambda", lam[:3])
-        warnings += _exponent_checks(src, "lambda", lam[3:5], start=3)
-        a, eps, pos = lam[:3] * ls, lam[3:5], lam[5:8] * lp
-        R = rotations.from_euler(seq, lam[8:11] * la)
-        euler = vec3(np.degrees(lam[8:11] * la))
+        raise InputError.at(src, "name", f"expected a non-empty string, got {name!r}", "write name: my_object")
+    return name.strip()
+
+
+def _lambda_form(src: Path, data: dict[str, Any]) -> _Geometry:
+    """The paper's compact form: `lambda` (11 numbers) with its `lambda_units` and convention."""
+    lam = np.array(validate.vector(src, "lambda", data["lambda"], 11))
+    if "lambda_units" not in data:
+        raise InputError.at(src, "lambda_units", "missing: the compact form must state its units",
+                            "add lambda_units: {size: cm, position: m, angles: deg} (the paper's)")
+    lu = validate.mapping(src, "lambda_units", data["lambda_units"])
+    validate.known_keys(src, "lambda_units.", lu, LAMBDA_UNIT_KEYS)
+    for k in LAMBDA_UNIT_KEYS:
+        if k not in lu:
+            raise InputError.at(src, f"lambda_units.{k}", "missing",
+                                "state it, e.g. size: cm, position: m, angles: deg")
+    ls = validate.choice(src, "lambda_units.size", lu["size"], LENGTH_UNITS, "unit")
+    lp = validate.choice(src, "lambda_units.position", lu["position"], LENGTH_UNITS, "unit")
+    la = validate.choice(src, "lambda_units.angles", lu["angles"], ANGLE_UNITS, "unit")
+    seq = convention_sequence(src, "lambda_convention", data.get("lambda_convention", "zyz"))
+    _sizes(src, "lambda", lam[:3])
+    warnings = _exponent_checks(src, "lambda", lam[3:5], start=3)
+    return _Geometry(lam[:3] * ls, lam[3:5], lam[5:8] * lp, rotations.from_euler(seq, lam[8:11] * la),
+                     vec3(np.degrees(lam[8:11] * la)), seq, tuple(warnings))
+
+
+_SQ_FIX = {"size": "add size: [a1, a2, a3]", "exponents": "add exponents: [e1, e2]", "unit": "add unit: m, cm or mm"}
+
+
+def _explicit_form(src: Path, data: dict[str, Any], pose_given: bool) -> _Geometry:
+    """`superquadric: {size, exponents, unit}` and `pose: {position, unit, rotation}`."""
+    for k in ("lambda_units", "lambda_convention"):
+        if k in data:
+            raise InputError.at(src, k, "only used with lambda", "remove it or use the lambda form")
+    if "superquadric" not in data:
+        raise InputError.at(src, "superquadric", "missing",
+                            "add superquadric: {size, exponents, unit} or the compact lambda form")
+    sqd = validate.mapping(src, "superquadric", data["superquadric"])
+    validate.known_keys(src, "superquadric.", sqd, SQ_KEYS)
+    for k in SQ_KEYS:
+        if k not in sqd:
+            raise InputError.at(src, f"superquadric.{k}", "missing", _SQ_FIX[k])
+    a = np.array(validate.vector(src, "superquadric.size", sqd["size"], 3))
+    _sizes(src, "superquadric.size", a)
+    eps = np.array(validate.vector(src, "superquadric.exponents", sqd["exponents"], 2))
+    warnings = _exponent_checks(src, "superquadric.exponents", eps)
+    a = a * validate.choice(src, "superquadric.unit", sqd["unit"], LENGTH_UNITS, "unit")
+    if "pose" not in data and not pose_given:
+        raise InputError.at(src, "pose", "missing: the object needs a pose in the palm frame",
+                            "add pose: {position: [x, y, z], unit: m, rotation: {...}} or pass --pose")
+    pd = validate.mapping(src, "pose", data.get("pose", {"position": [0, 0, 1], "unit": "m"}))
+    validate.known_keys(src, "pose.", pd, POSE_KEYS)
+    if "position" not in pd:
+        raise InputError.at(src, "pose.position", "missing", "add position: [x, y, z]")
+    pos = np.array(validate.vector(src, "pose.position", pd["position"], 3))
+    if "unit" not in pd:
+        raise InputError.at(src, "pose.unit", "missing: the position needs its unit", "add unit: m")
+    pos = pos * validate.choice(src, "pose.unit", pd["unit"], LENGTH_UNITS, "unit")
+    if "rotation" in pd:
+        R, euler, seq = _rotation(src, "pose.rotation", pd["rotation"])
     else:
-        for k in ("lambda_units", "lambda_convention"):
-            if k in data:
-                raise InputError.at(src, k, "only used with lambda", "remove it or use the lambda form")
-        if "superquadric" not in data:
-            raise InputError.at(
-                src,
-                "superquadric",
-                "missing",
-                "add superquadric: {size, exponents, unit} or the compact lambda form",
-            )
-        sqd = validate.mapping(src, "superquadric", data["superquadric"])
-        validate.known_keys(src, "superquadric.", sqd, SQ_KEYS)
-        for k in SQ_KEYS:
-            if k not in sqd:
-                raise InputError.at(
-                    src,
-                    f"superquadric.{k}",
-                    "missing",
-                    {
-                        "size": "add size: [a1, a2, a3]",
-                        "exponents": "add exponents: [e1, e2]",
-                        "unit": "add unit: m, cm or mm",
-                    }[k],
-                )
-        a = np.array(validate.vector(src, "superquadric.size", sqd["size"], 3))
-        _sizes(src, "superquadric.size", a)
-        eps = np.array(validate.vector(src, "superquadric.exponents", sqd["exponents"], 2))
-        warnings += _exponent_checks(src, "superquadric.exponents", eps)
-        a = a * validate.choice(src, "superquadric.unit", sqd["unit"], LENGTH_UNITS, "unit")
-        if "pose" not in data and pose_override is None:
-            raise InputError.at(
-                src,
-                "pose",
-                "missing: the object needs a pose in the palm frame",
-                "add pose: {position: [x, y, z], unit: m, rotation: {...}} or pass --pose",
-            )
-        pd = validate.mapping(src, "pose", data.get("pose", {"position": [0, 0, 1], "unit": "m"}))
-        validate.known_keys(src, "pose.", pd, POSE_KEYS)
-        if "position" not in pd:
-            raise InputError.at(src, "pose.position", "missing", "add position: [x, y, z]")
-        pos = np.array(validate.vector(src, "pose.position", pd["position"], 3))
-        if "unit" not in pd:
-            raise InputError.at(src, "pose.unit", "missing: the position needs its unit", "add unit: m")
-        pos = pos * validate.choice(src, "pose.unit", pd["unit"], LENGTH_UNITS, "unit")
-        if "rotation" in pd:
-            R, euler, seq = _rotation(src, "pose.rotation", pd["rotation"])
-        else:
-            R, euler, seq = np.eye(3), (0.0, 0.0, 0.0), "ZYZ"
+        R, euler, seq = np.eye(3), (0.0, 0.0, 0.0), "ZYZ"
+    return _Geometry(a, eps, pos, R, euler, seq, tuple(warnings))
+
+
+def _loads(src: Path, data: dict[str, Any]) -> _Loads:
+    """`mass` (kg, > 0), `gravity` (3), `wrench` (6) and `friction` (0 < μ ≤ 10), each optional."""
     mass = None
     if "mass" in data and data["mass"] is not None:
         mass = validate.number(src, "mass", data["mass"])
         if mass <= 0:
-            raise InputError.at(
-                src, "mass", f"mass {mass:g} kg must be > 0", "give the mass in kg or remove it"
-            )
+            raise InputError.at(src, "mass", f"mass {mass:g} kg must be > 0", "give the mass in kg or remove it")
     gravity = np.array([0.0, 0.0, -STANDARD_GRAVITY])
     if "gravity" in data:
         gravity = np.array(validate.vector(src, "gravity", data["gravity"], 3))
     wrench = np.array(validate.vector(src, "wrench", data["wrench"], 6)) if "wrench" in data else None
     friction = None
+    warnings: list[str] = []
     if "friction" in data:
         friction = validate.number(src, "friction", data["friction"])
         if not 0 < friction <= 10:
             raise InputError.at(src, "friction", f"μ = {friction:g} is out of range",
                                 "give the pad–object friction coefficient, 0 < μ ≤ 10 (rubber on steel: 0.5)")
         warnings.append(f"{src}: friction μ = {friction:g} (the object's) replaces the profile's finger friction")
+    return _Loads(mass, gravity, wrench, friction, tuple(warnings))
+
+
+def load_object(path: str | Path, pose_override: Pose | str | None = None) -> ObjectSpec:
+    """Read and validate an object YAML file (optionally overriding its pose) into an ObjectSpec."""
+    src = Path(path)
+    data = validate.mapping(src, None, read_yaml(src))
+    validate.known_keys(src, "", data, TOP_KEYS)
+    name = _object_name(src, data)
+    has_lambda = "lambda" in data
+    if has_lambda and ("superquadric" in data or "pose" in data):
+        raise InputError.at(src, "lambda", "give either lambda or superquadric + pose, not both", "remove one of them")
+    geo = _lambda_form(src, data) if has_lambda else _explicit_form(src, data, pose_override is not None)
+    loads = _loads(src, data)
     if "description" in data and not isinstance(data["description"], str):
         raise InputError.at(src, "description", "expected text", "write description: some words")
-    sq = Superquadric(a, eps, pos, R, name.strip())
+    sq = Superquadric(geo.a, geo.eps, geo.pos, geo.R, name)
     if pose_override is None:
         _check_above_palm(sq, src, "lambda" if has_lambda else "pose.position")
-    spec = ObjectSpec(sq, mass, gravity, wrench, euler, seq, str(path), tuple(warnings), friction)
+    spec = ObjectSpec(sq, loads.mass, loads.gravity, loads.wrench, geo.euler, geo.seq, str(src),
+                      geo.warnings + loads.warnings, loads.friction)
     if pose_override is not None:
         pose = parse_pose(pose_override) if isinstance(pose_override, str) else pose_override
         spec = spec.with_pose(pose)
