@@ -66,7 +66,14 @@ def obj(d: Path, text: str) -> list[str]:
 
 def plan_json(d: Path, text: str, command: str = "simulate") -> list[str]:
     (d / "plan.json").write_text(text)
-    return [command, "plan.json"] + (["--port", "/dev/null"] if command == "send" else [])
+    extra = ["--port", "/dev/null"] if command == "send" else ["--profile", str(PROFILES / "heri_ii.yaml")]
+    return [command, "plan.json", *extra]
+
+
+def _with_mass(mass: float) -> dict[str, Any]:
+    doc = json.loads(PLAN_OK.read_text())
+    doc["object"]["mass"] = mass
+    return doc
 
 
 def _bad_dae(d: Path) -> list[str]:
@@ -173,6 +180,9 @@ CASES: dict[str, Callable[[Path], list[str]]] = {
     "out-file-as-parent": lambda d: ((d / "f").write_text("x"), ["plan", TWO, "missing.yaml", "-o", "f/p.json"])[1],
     "out-existing-untouched": lambda d: ((d / "out.json").write_text("keep me"),
                                          obj(d, "name: o\nsuperquadric: {size: [-1, 1, 1]}\n"))[1],
+    "sim-tiny-object": lambda d: plan_json(d, PLAN_OK.read_text().replace('"a": [0.0325, 0.0375, 0.027]',
+                                                                         '"a": [1e-5, 1e-5, 1e-5]')),
+    "sim-massless-object": lambda d: plan_json(d, json.dumps(_with_mass(1e-9))),
     "simulate-mjcf-not-left-behind": lambda d: ["simulate", str(PLAN_OK), "--mjcf", "scene.xml", "-o", "no/r.json"],
 }
 

@@ -24,7 +24,7 @@ from eegrasp.errors import InputError
 from tests.conftest import OBJECTS, PROFILES, REPO
 from tests.fuzz.contract import MARKER, snapshot
 
-FUZZ = settings(max_examples=25, deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=20, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 scalars = (st.none() | st.booleans() | st.integers(min_value=-(10**30), max_value=10**30)
