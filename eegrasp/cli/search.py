@@ -129,8 +129,8 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
     import hashlib
 
     from eegrasp.hand import load_hand
-    from eegrasp.jsonio import write_atomic
     from eegrasp.objects.io import load_object
+    from eegrasp.outputs import check_outputs, write_outputs
     from eegrasp.planner.friction import with_object_friction
     from eegrasp.planner.pipeline import PlanSettings, check_hand, check_settings
     from eegrasp.search import SearchSettings
@@ -139,9 +139,7 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
 
     plan_settings = PlanSettings(**plan_opts)
     check_settings(plan_settings)
-    for path, what in ((output, "-o"), (summary, "--summary")):
-        if path is not None and not path.parent.is_dir():
-            raise InputError.at(path, None, f"its folder does not exist ({what})", "create it or pick another path")
+    out_path, summary_path = check_outputs((output, "-o"), (summary, "--summary"))  # before any work
     if show is not None:
         check_output(show)
     if validate:
@@ -165,12 +163,12 @@ def run_search(*, profile: Path, obj: Path, budget: int | None, time_s: float | 
 
         validate_documents(docs, profile, srdf, packages, result.summary, trust_xacro)
     text = jsonl(docs)
-    if output is not None:
-        write_atomic(output, text)
-    else:
+    files: list[tuple[Path, str]] = [] if out_path is None else [(out_path, text)]
+    if summary_path is not None:
+        files.append((summary_path, summary_document(result.summary, hand, spec, settings, workers)))
+    write_outputs(files)  # all or none
+    if out_path is None:
         sys.stdout.write(text)
-    if summary is not None:
-        write_atomic(summary, summary_document(result.summary, hand, spec, settings, workers))
     if show is not None:
         draw_search(text, hand, profile, show)
     sys.stderr.write(_closing_line(result.summary) + "\n")
