@@ -273,7 +273,7 @@ class Session:
         if self.interrupted > 1:
             raise KeyboardInterrupt
 
-    def _on_sigterm(self, signum, frame) -> None:
+    def _on_sigterm(self, signum: int, frame: FrameType | None) -> None:
         """SIGTERM: like a first Ctrl-C (tell the hand STOP, close the log with its end record), exit 143."""
         self.terminated = True
         self._on_sigint(signum, frame)
