@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, Literal, TypeVar
 import numpy as np
 
 from eegrasp import __version__
+from eegrasp.constants import ROTATION_TOL
 from eegrasp.errors import InputError
 from eegrasp.jsonio import dumps
 
@@ -649,7 +650,7 @@ def _parse_object(r: _Reader, v: Any) -> PlanObject:
     if not (np.all(a > 0) and np.all(eps > 0)):
         raise r.fail("object", "semi-axes and exponents must be positive", "fix the object")
     R = r.mat(r.req(o, "rotation", "object."), "object.rotation", 3, 3)
-    if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+    if not np.allclose(R @ R.T, np.eye(3), atol=ROTATION_TOL) or np.linalg.det(R) < 0:
         raise r.fail("object.rotation", "not a rotation matrix")
     return PlanObject(
         name=r.string(r.req(o, "name", "object."), "object.name"), a=a, epsilon=eps,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eegrasp.constants import LIMIT_TOL
 from eegrasp.driver import heri
 from eegrasp.driver.frames import FINGERS, MOTORS
 from eegrasp.driver.stream import PlanPath
@@ -23,7 +24,7 @@ from eegrasp.plan import Plan, read_plan_source
 
 MAX_CURRENT_MA = heri.MAX_CURRENT_MA  # fallback for plans whose hand block has no max_current_mA
 DEPTH_LIMIT = heri.DEPTH_LIMIT  # fallback for plans without stiffness and torque_limit
-TOL = 1e-9  # rad: references within the limits up to rounding
+TOL = LIMIT_TOL  # rad: references within the limits up to rounding
 
 
 @dataclass(frozen=True)

@@ -150,7 +150,6 @@ class Session:
         self.last_told = "nothing (no frame sent)"
         self.last_sent_seq: int | None = None
         self.last_setpoint_seq: int | None = None
-        self.plan_t_sent = 0
         self.sent_plan_t: dict[int, int] = {}
         self.skips = 0
         self.baseline_faults = 0
@@ -161,7 +160,6 @@ class Session:
         self.win: deque[tuple[float, int, int, int]] = deque()  # (t, frames, lost, rx_bad)
         self.need_mode_check = False
         self.first_hold_seq: int | None = None
-        self.hold_acked = False
         self.stopped = False
         self._nonce = 0
         self.max_vel = DEFAULT_MAX_VEL
@@ -834,7 +832,6 @@ class Session:
                     cap_ma=caps,
                 )
                 self.last_sent_seq = self.last_setpoint_seq = seq
-                self.plan_t_sent = pt
                 self.sent_plan_t[seq] = pt
                 if len(self.sent_plan_t) > 4096:
                     self.sent_plan_t.pop(next(iter(self.sent_plan_t)))
@@ -848,7 +845,7 @@ class Session:
                     and self.first_hold_seq is not None
                     and (st.ack_seq == self.first_hold_seq or hsp.newer(st.ack_seq, self.first_hold_seq))
                 ):
-                    self.hold_acked = True
+                    # the device acknowledged the first hold setpoint
                     progress.update(s.n)
                     break
                 now = time.monotonic()

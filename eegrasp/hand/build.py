@@ -481,7 +481,7 @@ def _fingers(hand: Hand, spec: HandSpec, fingers_file: object) -> _Fingers:
             warnings.append(f"finger {fs.name!r} is moved by no actuator")
         fingers.append(Finger(name=fs.name, tip=fs.tip, contact_link=contact,
                               contact_offset=np.asarray(fs.contact_offset, dtype=float), links=tuple(links),
-                              joint_ids=jids, actuator_ids=tuple(acts), friction=fs.friction,
+                              actuator_ids=tuple(acts), friction=fs.friction,
                               torsion_friction=fs.torsion_friction, force_limit=fs.force_limit))
     if spec.opposing_finger is not None and spec.opposing_finger not in {x.name for x in fingers}:
         raise InputError.at(fingers_file, spec.opposing_place, f"opposing finger {spec.opposing_finger!r} is not a "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -25,11 +26,6 @@ class Mimic:
     multiplier: float = 1.0
     offset: float = 0.0
     expression: Expression | None = None
-
-    @property
-    def nonlinear(self) -> bool:
-        """True for an `nlFunPos` expression coupling."""
-        return self.expression is not None
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +82,6 @@ class Finger:
     contact_link: str
     contact_offset: np.ndarray
     links: tuple[str, ...]
-    joint_ids: tuple[int, ...] = ()
     actuator_ids: tuple[int, ...] = ()
     friction: float | None = None
     torsion_friction: float | None = None
@@ -126,6 +121,56 @@ def make_transform(xyz: Any = (0.0, 0.0, 0.0), rpy: Any = (0.0, 0.0, 0.0)) -> np
 
 
 @dataclass(frozen=True, eq=False)
+class _Kinematics:
+    """A hand's index tables and stacked joint data, derived once from its fields (`Hand._kin`)."""
+
+    link_index: dict[str, int]
+    joint_index: dict[str, int]
+    actuator_index: dict[str, int]
+    parent_joint: tuple[int, ...]  # per link: index of the joint whose child it is, −1 for the root
+    parent_link: np.ndarray  # (nj,) int
+    child_link: np.ndarray  # (nj,) int
+    origins: np.ndarray  # (nj, 4, 4)
+    axes: np.ndarray  # (nj, 3)
+    coupling_order: tuple[int, ...]  # joints in mimic-evaluation order (sources first)
+
+    @classmethod
+    def of(cls, hand: Hand) -> _Kinematics:
+        """Build the tables; the builder already rejected unknown names and mimic cycles."""
+        link_index = {n: i for i, n in enumerate(hand.links)}
+        joint_index = {j.name: i for i, j in enumerate(hand.joints)}
+        nj = len(hand.joints)
+        parent_joint = [-1] * len(hand.links)
+        for i, j in enumerate(hand.joints):
+            parent_joint[link_index[j.child]] = i
+        order: list[int] = []
+        seen: set[int] = set()
+
+        def visit(i: int) -> None:
+            if i in seen:
+                return
+            m = hand.joints[i].mimic
+            if m is not None and not hand.joints[i].passive:
+                visit(joint_index[m.joint])
+            seen.add(i)
+            order.append(i)
+
+        for i in range(nj):
+            visit(i)
+        return cls(
+            link_index=link_index,
+            joint_index=joint_index,
+            actuator_index={n: i for i, n in enumerate(hand.actuators)},
+            parent_joint=tuple(parent_joint),
+            parent_link=np.array([link_index[j.parent] for j in hand.joints], dtype=int),
+            child_link=np.array([link_index[j.child] for j in hand.joints], dtype=int),
+            origins=np.stack([j.origin for j in hand.joints]) if nj else np.zeros((0, 4, 4)),
+            axes=np.stack([j.axis for j in hand.joints]) if nj else np.zeros((0, 3)),
+            coupling_order=tuple(order),
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class Hand:
     """A validated end-effector. Build it with `eegrasp.hand.load_hand` or `build.assemble`."""
 
@@ -145,57 +190,28 @@ class Hand:
     notes: tuple[str, ...] = ()  # what was inferred from the tree, and why (printed by `check`)
 
     def __post_init__(self) -> None:
-        link_index = {n: i for i, n in enumerate(self.links)}
-        joint_index = {j.name: i for i, j in enumerate(self.joints)}
-        act_index = {n: i for i, n in enumerate(self.actuators)}
-        nj = len(self.joints)
-        parent_joint = [-1] * len(self.links)
-        for i, j in enumerate(self.joints):
-            parent_joint[link_index[j.child]] = i
-        # mimic evaluation order (sources first); the builder already rejected cycles
-        order: list[int] = []
-        seen: set[int] = set()
+        self._kin  # noqa: B018 - build the index tables now: a malformed tree fails at construction
 
-        def visit(i: int) -> None:
-            if i in seen:
-                return
-            m = self.joints[i].mimic
-            if m is not None and not self.joints[i].passive:
-                visit(joint_index[m.joint])
-            seen.add(i)
-            order.append(i)
-
-        for i in range(nj):
-            visit(i)
-        kin = {
-            "link_index": link_index,
-            "joint_index": joint_index,
-            "actuator_index": act_index,
-            "parent_joint": tuple(parent_joint),
-            "parent_link": np.array([link_index[j.parent] for j in self.joints], dtype=int),
-            "child_link": np.array([link_index[j.child] for j in self.joints], dtype=int),
-            "origins": np.stack([j.origin for j in self.joints]) if nj else np.zeros((0, 4, 4)),
-            "axes": np.stack([j.axis for j in self.joints]) if nj else np.zeros((0, 3)),
-            "coupling_order": tuple(order),
-            "act_joint": np.array([joint_index[a] for a in self.actuators], dtype=int),
-        }
-        object.__setattr__(self, "_kin", kin)
+    @cached_property
+    def _kin(self) -> _Kinematics:
+        """Index tables and stacked joint data, built once per hand (cached on the instance)."""
+        return _Kinematics.of(self)
 
     # ------------------------------------------------------------------ indices and lookups
     @property
     def link_index(self) -> dict[str, int]:
         """Link name → index into `links` and into FK outputs."""
-        return self._kin["link_index"]  # type: ignore[attr-defined]
+        return self._kin.link_index
 
     @property
     def joint_index(self) -> dict[str, int]:
         """Joint name → index into `joints` and into joint-position vectors."""
-        return self._kin["joint_index"]  # type: ignore[attr-defined]
+        return self._kin.joint_index
 
     @property
     def actuator_index(self) -> dict[str, int]:
         """Actuator name → column in actuator vectors."""
-        return self._kin["actuator_index"]  # type: ignore[attr-defined]
+        return self._kin.actuator_index
 
     @property
     def n_actuators(self) -> int:
@@ -236,7 +252,7 @@ class Hand:
 
     def parent_joint_of(self, link: str) -> Joint | None:
         """The joint whose child is `link` (None for the root)."""
-        i = self._kin["parent_joint"][self.link_index[link]]  # type: ignore[attr-defined]
+        i = self._kin.parent_joint[self.link_index[link]]
         return None if i < 0 else self.joints[i]
 
     def child_joints(self, link: str) -> tuple[Joint, ...]:
@@ -246,7 +262,7 @@ class Hand:
     def path_joints(self, link: str) -> tuple[int, ...]:
         """Indices of the joints from the root down to `link`, root first."""
         out: list[int] = []
-        pj = self._kin["parent_joint"]  # type: ignore[attr-defined]
+        pj = self._kin.parent_joint
         i = pj[self.link_index[link]]
         while i >= 0:
             out.append(i)
@@ -293,7 +309,7 @@ class Hand:
         T = np.zeros((n, nj, self.n_actuators)) if with_derivative else None
         clamp_linear = bool(self.options.get("clamp_linear_mimics", False))
         act = self.actuator_index
-        for i in self._kin["coupling_order"]:  # type: ignore[attr-defined]
+        for i in self._kin.coupling_order:
             j = self.joints[i]
             if j.type == "fixed":
                 continue
@@ -342,25 +358,27 @@ class Hand:
         if q.ndim == 1:
             q = q[None, :]
         n = q.shape[0]
-        kin = self._kin  # type: ignore[attr-defined]
+        kin = self._kin
         poses: list[np.ndarray | None] = [None] * len(self.links)
         poses[0] = np.broadcast_to(np.eye(4), (n, 4, 4))
-        origins, axes = kin["origins"], kin["axes"]
+        origins, axes = kin.origins, kin.axes
         for i, j in enumerate(self.joints):
-            parent = poses[kin["parent_link"][i]]
+            parent = poses[kin.parent_link[i]]
             assert parent is not None
             # (N,4,4) @ constant (4,4) as one (4N,4) @ (4,4) product: ~5x faster than a stacked matmul
             base = (parent.reshape(-1, 4) @ origins[i]).reshape(n, 4, 4)
             if j.type == "fixed":
-                poses[kin["child_link"][i]] = base
+                poses[kin.child_link[i]] = base
                 continue
             child = base.copy()
             if j.type == "prismatic":
                 child[:, :3, 3] += (base[:, :3, :3] @ axes[i]) * q[:, i, None]
             else:
                 child[:, :3, :3] = base[:, :3, :3] @ _rotations(axes[i], q[:, i])
-            poses[kin["child_link"][i]] = child
-        return np.stack(poses, axis=1)  # type: ignore[arg-type]
+            poses[kin.child_link[i]] = child
+        done = [p for p in poses if p is not None]
+        assert len(done) == len(poses), "every link is reached from the root"
+        return np.stack(done, axis=1)
 
     def fk(self, qa: Any) -> np.ndarray:
         """Actuator vectors (N, na) → link poses in the root frame (N, n_links, 4, 4)."""
@@ -375,7 +393,7 @@ class Hand:
         return self._point_jac(poses, link, point)[1]
 
     def _point_jac(self, poses: np.ndarray, link: str, point: Any) -> tuple[np.ndarray, np.ndarray]:
-        kin = self._kin  # type: ignore[attr-defined]
+        kin = self._kin
         n = poses.shape[0]
         T_link = poses[:, self.link_index[link]]
         p = T_link[:, :3, :3] @ np.asarray(point, dtype=float) + T_link[:, :3, 3]
@@ -384,8 +402,8 @@ class Hand:
             j = self.joints[i]
             if j.type == "fixed":
                 continue
-            Tc = poses[:, kin["child_link"][i]]
-            axis_w = Tc[:, :3, :3] @ kin["axes"][i]
+            Tc = poses[:, kin.child_link[i]]
+            axis_w = Tc[:, :3, :3] @ kin.axes[i]
             if j.type == "prismatic":
                 J[:, :, i] = axis_w
             else:

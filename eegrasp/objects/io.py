@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from eegrasp import rotations, validate
-from eegrasp.constants import GRAVITY
+from eegrasp.constants import GRAVITY, ROTATION_TOL
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.textfile import load_yaml
@@ -132,7 +132,7 @@ def _check_rotation(src: object, place: str, R: np.ndarray) -> np.ndarray:
     """Require a proper rotation matrix (orthonormal within 1e-6, determinant +1)."""
     err = float(np.max(np.abs(R.T @ R - np.eye(3))))
     det = float(np.linalg.det(R))
-    if err > 1e-6 or det <= 0:
+    if err > ROTATION_TOL or det <= 0:
         what = "a reflection (determinant −1)" if det < 0 else f"not orthonormal (RᵀR − I up to {err:.2g})"
         raise InputError.at(
             src,

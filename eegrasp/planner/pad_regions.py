@@ -86,9 +86,9 @@ def _region(finger: str, touches: list[tuple[np.ndarray, Touch]], crossings: tup
             stroke: float | None, sampled: int, na: int, note: str = "") -> Region:
     """A Region carrying the touch data (object points, links, link-frame points)."""
     if not touches:
-        return Region(finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), crossings, stroke, sampled, note)
+        return Region(finger, np.zeros((0, 3)), np.zeros((0, na)), crossings, stroke, sampled, note)
     return Region(finger, np.array([t.object_point for _, t in touches]), np.array([q for q, _ in touches]),
-                  np.array([t.value for _, t in touches]), crossings, stroke, sampled, note,
+                  crossings, stroke, sampled, note,
                   tuple(t.link for _, t in touches), np.array([t.local_point for _, t in touches]))
 
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Literal, Protocol, get_args
 
 import numpy as np
 
+from eegrasp.constants import RESIDUAL_TOL, SAME_VALUE_TOL
 from eegrasp.errors import InputError
 from eegrasp.planner.closure import metric
 from eegrasp.planner.decompose import Decomposition, decompose_many
@@ -325,7 +326,7 @@ def _pregrasp(hand: Hand, sq: Superquadric, s: PlanSettings, q_open: np.ndarray,
     span = np.asarray(hand.actuator_upper, float) - np.asarray(hand.actuator_lower, float)
     for f, q in zip(c.fingers, c.q_at, strict=True):
         ids = list(f.actuator_ids)
-        moved = np.any(np.abs(q_pre[ids] - q_open[ids]) > 1e-12)
+        moved = np.any(np.abs(q_pre[ids] - q_open[ids]) > SAME_VALUE_TOL)
         if moved and np.any(np.abs(q_pre[ids] - q[ids]) > 1e-6 * span[ids]):
             warnings.append(f"{f.name} shares an actuator with another contact finger: its first value is kept")
             continue
@@ -365,7 +366,8 @@ def _grasp(pl: Planner, hand: Hand, data: ForceInput, q_pre: np.ndarray, clock: 
     k = np.asarray(hand.data.stiffness, dtype=float)
     lower, upper = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
     mt = motor_targets(q_pre, fs.actuator_torque, k, lower, upper)
-    warnings = (f"motor targets clipped to their limits by up to {mt.clipped:.3g} rad",) if mt.clipped > 1e-9 else ()
+    clipped = mt.clipped > RESIDUAL_TOL
+    warnings = (f"motor targets clipped to their limits by up to {mt.clipped:.3g} rad",) if clipped else ()
     motors = {"pregrasp": q_pre, "grasp": mt.final - q_pre, "final": mt.final, "torque": mt.torque}
     clock.mark("motors")
     return _Grasp(data, fs, motors, warnings)
@@ -415,7 +417,7 @@ def _finish(run: _Run, *, status: PlanStatus, reason: str | None, motors: dict[s
     run.clock.mark_missing("selection", "forces", "motors")
     decs = _decompose_all(run.P, motors)
     run.clock.mark("decomposition")
-    if decs["final"].residual > 1e-9:
+    if decs["final"].residual > RESIDUAL_TOL:
         run.warnings.append(f"the primitives do not reproduce the final motors (residual {decs['final'].residual:.3g})")
     s = run.settings
     return PlanResult(

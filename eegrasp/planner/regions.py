@@ -62,7 +62,6 @@ class Region:
     finger: str
     points: np.ndarray  # (k, 3) palm frame
     qa: np.ndarray  # (k, na) actuator values that put the planning point there
-    distances: np.ndarray  # (k,) radial distance of each point
     crossings: tuple[Crossing, ...]  # every sign change along a 1-actuator sweep
     stroke_at_contact: float | None  # fraction of the stroke at first contact (1-actuator fingers)
     sampled_on_surface: int  # how many sampled workspace points lie in the surface band
@@ -203,10 +202,10 @@ def _sweep_region(
     start, end = float(ws.qa[0, aid]), float(ws.qa[-1, aid])
     span = end - start
     na = ws.qa.shape[1]
-    none = (np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0))
+    none = (np.zeros((0, 3)), np.zeros((0, na)))
     if d[0] <= 0.0:
         if d[0] >= -gap:  # touching already at the open pose
-            return Region(ws.finger, ws.points[:1].copy(), ws.qa[:1].copy(), d[:1].copy(), tuple(crossings),
+            return Region(ws.finger, ws.points[:1].copy(), ws.qa[:1].copy(), tuple(crossings),
                           0.0, sampled, "")
         return Region(ws.finger, *none, tuple(crossings), None, sampled, "inside the object at the open pose")
     first = next((i for i, c in enumerate(crossings) if c.entering), None)
@@ -214,14 +213,14 @@ def _sweep_region(
         k = int(np.argmin(d))
         if d[k] <= tol:  # grazes the surface without entering
             sl = slice(k, k + 1)
-            return Region(ws.finger, ws.points[sl].copy(), ws.qa[sl].copy(), d[sl].copy(), (),
+            return Region(ws.finger, ws.points[sl].copy(), ws.qa[sl].copy(), (),
                           (float(ws.qa[k, aid]) - start) / span, sampled, "")
         return Region(ws.finger, *none, (), None, sampled,
                       f"closest approach {d[k] * 1e3:.1f} mm from the surface")
-    qv, point, dv = refined[first]
+    qv, point, _ = refined[first]
     q = ws.qa[0].copy()
     q[aid] = qv
-    return Region(ws.finger, point[None, :].copy(), q[None, :], np.array([dv]), tuple(crossings),
+    return Region(ws.finger, point[None, :].copy(), q[None, :], tuple(crossings),
                   (qv - start) / span, sampled, "")
 
 
@@ -234,7 +233,7 @@ def _path_regions(hand: Hand, ws: Workspace, distance: DistanceFn, gap: float, t
     if len(idx) == 0:
         note = f"closest approach {np.min(d) * 1e3:.1f} mm from the surface" if np.min(d) > 0 else (
             "every sampled surface point lies behind the object")
-        return Region(ws.finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), (), None, 0, note)
+        return Region(ws.finger, np.zeros((0, 3)), np.zeros((0, na)), (), None, 0, note)
     q0 = open_configuration(hand)
     s = np.arange(1, PATH_STEPS) / PATH_STEPS
     path = q0[None, None, :] + s[None, :, None] * (ws.qa[idx] - q0)[:, None, :]
@@ -243,7 +242,7 @@ def _path_regions(hand: Hand, ws: Workspace, distance: DistanceFn, gap: float, t
     clear = np.all(pd.reshape(len(idx), -1) >= -gap, axis=1)
     keep = idx[clear]
     note = "" if len(keep) else "every sampled surface point lies behind the object"
-    return Region(ws.finger, ws.points[keep].copy(), ws.qa[keep].copy(), d[keep].copy(), (), None,
+    return Region(ws.finger, ws.points[keep].copy(), ws.qa[keep].copy(), (), None,
                   len(idx), note)
 
 
@@ -390,6 +389,6 @@ def shared_actuator_stops(hand: Hand, regions: tuple[Region, ...], tol: float = 
             r = regions[i]
             if stroke - first > tol:
                 na = r.qa.shape[1]
-                out[i] = Region(r.finger, np.zeros((0, 3)), np.zeros((0, na)), np.zeros(0), r.crossings, None,
+                out[i] = Region(r.finger, np.zeros((0, 3)), np.zeros((0, na)), r.crossings, None,
                                 r.sampled_on_surface, f"its motor stops when {leader} touches first")
     return tuple(out)
