@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from eegrasp.hand import load_hand  # noqa: E402
-from eegrasp.sim.mjcf import ObjectSpec, SimSettings, build_mjcf  # noqa: E402
+from eegrasp.sim.mjcf import SceneObject, SimSettings, build_mjcf  # noqa: E402
 from eegrasp.sim.plan_input import read_plan  # noqa: E402
 from eegrasp.sim.scenario import MotorRefs, run_scenario  # noqa: E402
 from eegrasp.sim.simulate import SimulateOptions, simulate_plan  # noqa: E402
@@ -57,7 +57,7 @@ def bench_fixed(hand, dt: float) -> tuple[float, float, int, bool]:
     from scipy.spatial.transform import Rotation
 
     R = Rotation.from_euler("ZYZ", [90, -90, 0], degrees=True).as_matrix()
-    obj = ObjectSpec(
+    obj = SceneObject(
         "object01",
         (0.0325, 0.0375, 0.027),
         (1.0, 0.2),

@@ -44,11 +44,11 @@ class Host:
         self.dev.outbox.clear()
         return out
 
-    def state(self) -> hsp.State:
+    def state(self) -> hsp.DeviceState:
         """GET_STATE."""
         ((msg, p),) = self.send(Msg.GET_STATE)
         assert msg == Msg.STATE
-        return hsp.State.unpack(p)
+        return hsp.DeviceState.unpack(p)
 
     def setpoint(self, refs, t_ms: int = 0, caps=(0, 0, 0, 0), seq: int | None = None):
         """SETPOINT in radians."""

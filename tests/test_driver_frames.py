@@ -78,9 +78,9 @@ def test_payload_sizes() -> None:
     assert hsp.PAYLOAD_SIZE[Msg.SET_LIMITS] == 48
     assert hsp.STATE.size == 64
     assert 4 * hsp.LIMIT_GET.size == 96
-    st_ = hsp.State(7, 1000, 3, 3, 0, (1, 2, 3, 4), (5, 6, 7, 8), (-1, 0, 1, 2), (10, 20, -30, 40), 5, (9, 8))
+    st_ = hsp.DeviceState(7, 1000, 3, 3, 0, (1, 2, 3, 4), (5, 6, 7, 8), (-1, 0, 1, 2), (10, 20, -30, 40), 5, (9, 8))
     assert len(st_.pack()) == 64 + 4
-    assert hsp.State.unpack(st_.pack()) == st_
+    assert hsp.DeviceState.unpack(st_.pack()) == st_
     ident = hsp.Ident(1, (0, 1, 0), 4, 11, 0xDEADBEEF, 500, 42, "HERI-II")
     assert hsp.Ident.unpack(ident.pack()) == ident
 

@@ -35,7 +35,6 @@ MAX_FUNCTION_LINES = 80
 #: split by the helper that owns the file and must leave this list when they are (a stale entry fails).
 LONG_FUNCTION_ALLOWED: dict[str, str] = {
     # owned by other work in progress (issue #9 points 1, 2, 5 and #11); remove when split
-    "eegrasp/driver/session.py:Session._stream": "core (#9 point 7: session.py split) splits it",
 }
 
 

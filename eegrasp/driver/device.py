@@ -480,7 +480,7 @@ class Device:
                 val = int(min(65535, max(0.0, self.cur[i]) * 40)) if touching else 0
                 sensors.extend([val] * max(k, 0))
             sensors = sensors[:n] + [0] * (n - len(sensors[:n]))
-        st = hsp.State(
+        st = hsp.DeviceState(
             self.boot_id,
             self.tick_ms & 0xFFFFFFFF,
             self.ack_seq & 0xFFFF,

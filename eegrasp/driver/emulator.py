@@ -437,7 +437,7 @@ class Emulator:
         """The log record of one device frame."""
         rec: dict = {"ev": "tx", "msg": hsp.msg_name(msg), "seq": seq}
         if msg == Msg.STATE:
-            st = hsp.State.unpack(payload)
+            st = hsp.DeviceState.unpack(payload)
             rec.update(
                 mode=Mode(st.mode).name,
                 ack_seq=st.ack_seq,

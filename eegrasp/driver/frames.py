@@ -329,7 +329,7 @@ class Ident:
 
 
 @dataclass(frozen=True)
-class State:
+class DeviceState:
     """STATE payload (positions and references in µrad, velocity mrad/s, current mA)."""
 
     boot_id: int
@@ -361,7 +361,7 @@ class State:
         ) + struct.pack(f"<{len(self.sensors)}H", *self.sensors)
 
     @classmethod
-    def unpack(cls, p: bytes) -> State:
+    def unpack(cls, p: bytes) -> DeviceState:
         """Parse; raises ValueError when malformed."""
         if len(p) < STATE.size:
             raise ValueError("STATE too short")

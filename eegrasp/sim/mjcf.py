@@ -54,7 +54,7 @@ class SimSettings:
 
 
 @dataclass(frozen=True)
-class ObjectSpec:
+class SceneObject:
     """The simulated object: a superquadric at its planned pose, with mass and friction."""
 
     name: str
@@ -448,7 +448,7 @@ def _actuator_lines(hand: Hand, motors: _Motors, s: SimSettings) -> tuple[str, .
     return tuple(out)
 
 
-def _object_fragment(obj: ObjectSpec, s: SimSettings) -> _Fragment:
+def _object_fragment(obj: SceneObject, s: SimSettings) -> _Fragment:
     """The free object body with its superquadric mesh, and its weld when it starts held."""
     warnings = []
     if max(obj.epsilon) > 2.0:
@@ -507,7 +507,7 @@ def build_mjcf(
     hand: Hand,
     *,
     stiffness: np.ndarray | list[float] | None = None,
-    obj: ObjectSpec | None = None,
+    obj: SceneObject | None = None,
     finger_friction: dict[str, tuple[float, float]] | None = None,
     settings: SimSettings | None = None,
 ) -> MjcfModel:

@@ -11,7 +11,7 @@ import numpy as np
 
 from eegrasp.errors import InputError
 from eegrasp.sim.clearance import link_distances
-from eegrasp.sim.mjcf import MjcfModel, ObjectSpec, SimSettings, build_mjcf, with_keyframe
+from eegrasp.sim.mjcf import MjcfModel, SceneObject, SimSettings, build_mjcf, with_keyframe
 from eegrasp.sim.plan_input import SimPlan, check_motors, gravity_vector, object_mass
 from eegrasp.sim.report import build_report
 from eegrasp.sim.scenario import Criteria, MotorRefs, Timeline, run_scenario
@@ -140,7 +140,7 @@ def simulate_plan(
         coupling_solref=(max(0.004, 2 * opt.timestep), 1.0),
     )
     friction = _contact_friction(plan, hand, profile)
-    obj = ObjectSpec(
+    obj = SceneObject(
         name=plan.object_name,
         a=plan.a,
         epsilon=plan.epsilon,
