@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, cast
 
 import typer
 
 from eegrasp.cli.app import app
 from eegrasp.errors import InputError
+
+if TYPE_CHECKING:
+    from eegrasp.driver.send_options import LinkLossPolicy
 
 MAX_WAIT_S = 3600.0
 
@@ -74,7 +77,8 @@ def send(
     opts = SendOptions(
         port=port, plan=None if release_only else plan, rate=rate, baud=baud, state_rate=state_rate,
         watchdog_ms=watchdog_ms, release_at_end=release_at_end, release_only=release_only, log=log,
-        on_link_loss=on_link_loss, wait_for_device=wait_for_device, expect_model=expect_model,
+        on_link_loss=cast("LinkLossPolicy", on_link_loss), wait_for_device=wait_for_device,
+        expect_model=expect_model,
         current_cap=current_cap, approach_vel=approach_vel, max_duration=max_duration,
         clear_faults=clear_faults, quiet=quiet, argv=sys.argv[1:],
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 from eegrasp.driver import frames as hsp
 from eegrasp.driver import heri
@@ -12,6 +13,7 @@ from eegrasp.errors import (
     InputError,
 )
 
+LinkLossPolicy = Literal["hold", "open"]  # the device's safe action when the link is lost
 BAUDS = (115200, 460800, 921600, 1_000_000)
 MODELS = ("HERI-II", "HERI-II-SIM")
 DEFAULT_MAX_VEL = heri.HARD_MAX_VEL_MRAD / 1000.0  # rad/s, HERI II hard_max_vel: the speed bound checked offline
@@ -32,7 +34,7 @@ class SendOptions:
     release_at_end: bool = False
     release_only: bool = False
     log: Path | None = None
-    on_link_loss: str = "hold"
+    on_link_loss: LinkLossPolicy = "hold"
     wait_for_device: float = 0.0
     expect_model: str | None = None
     current_cap: int | None = None

@@ -21,7 +21,17 @@ from eegrasp.errors import InputError
 from eegrasp.hand.expr import Expression, ExpressionError
 from eegrasp.hand.files import resolve_uri
 from eegrasp.hand.geometry import capsule_shape, ellipsoid_shape, inline_mesh_shape, mesh_shape, primitive_shape
-from eegrasp.hand.model import JOINT_TYPES, Finger, Hand, HandData, Joint, Mimic, Shape, make_transform
+from eegrasp.hand.model import (
+    Finger,
+    Hand,
+    HandData,
+    Joint,
+    Mimic,
+    Shape,
+    joint_type,
+    make_transform,
+    primitive_kind,
+)
 
 
 @dataclass
@@ -204,13 +214,10 @@ MAX_LIMIT = 1e6
 
 def _make_joint(j: RawJoint, file: object) -> Joint:
     place = j.place
-    if j.type in ("floating", "planar"):
-        jt = j.type
-    elif j.type not in JOINT_TYPES:
+    jt = joint_type(j.type)
+    if jt is None:
         raise InputError.at(file, f"{place}.type", f"unknown joint type {j.type!r}",
                             "use revolute, continuous, prismatic or fixed")
-    else:
-        jt = j.type
     for v, what in ((j.lower, "lower limit"), (j.upper, "upper limit"), (j.velocity, "velocity limit"),
                     (j.effort, "effort limit"), (j.multiplier, "mimic multiplier"), (j.offset, "mimic offset"),
                     (j.rest, "rest position")):
@@ -327,8 +334,8 @@ def _shapes(raw: RawModel, mesh_cache: dict, load_collision: bool) -> dict[str, 
                     shapes.append(mesh_shape(origin, path, s.scale, raw.file, s.place, mesh_cache))
                 else:
                     shapes.append(Shape(kind="mesh", origin=origin, source=str(path), scale=s.scale))
-            elif s.kind in ("box", "cylinder", "sphere"):
-                shapes.append(primitive_shape(s.kind, origin, s.size, raw.file, s.place))
+            elif (kind := primitive_kind(s.kind)) is not None:
+                shapes.append(primitive_shape(kind, origin, s.size, raw.file, s.place))
             elif s.kind == "trimesh":
                 assert s.vertices is not None and s.faces is not None
                 shapes.append(inline_mesh_shape(origin, s.vertices, s.faces, raw.file, s.place))

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from eegrasp.errors import InputError
-from eegrasp.hand.model import Shape
+from eegrasp.hand.model import PrimitiveKind, Shape
 from eegrasp.vec import vec3
 
 MAX_MESH_BYTES = 64 * 1024 * 1024  # one collision mesh file; real hand meshes are far smaller
@@ -205,7 +205,8 @@ def inline_mesh_shape(origin: np.ndarray, vertices: np.ndarray, faces: np.ndarra
     return Shape(kind="mesh", origin=origin, vertices=v, faces=f, source=place)
 
 
-def primitive_shape(kind: str, origin: np.ndarray, size: tuple[float, ...], file: object, place: str) -> Shape:
+def primitive_shape(kind: PrimitiveKind, origin: np.ndarray, size: tuple[float, ...], file: object,
+                    place: str) -> Shape:
     """A box/cylinder/sphere Shape after checking its dimensions are finite and positive."""
     if not size or any(not np.isfinite(s) or s <= 0 for s in size):
         raise InputError.at(file, place, f"{kind} dimensions {list(size)} must be finite and > 0",

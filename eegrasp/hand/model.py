@@ -9,13 +9,29 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from eegrasp.hand.expr import Expression
 
-JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+JointType = Literal["revolute", "continuous", "prismatic", "fixed"]
+MountType = Literal["floating", "planar"]  # read from URDFs, frozen to "fixed" by the builder or refused
+PrimitiveKind = Literal["box", "cylinder", "sphere"]
+ShapeKind = Literal["box", "cylinder", "sphere", "mesh"]
+JOINT_TYPES: tuple[JointType, ...] = get_args(JointType)
+MOUNT_TYPES: tuple[MountType, ...] = get_args(MountType)
+PRIMITIVE_KINDS: tuple[PrimitiveKind, ...] = get_args(PrimitiveKind)
+
+
+def joint_type(name: str) -> JointType | MountType | None:
+    """The joint type literal spelled `name`, or None when it is not one."""
+    return next((t for t in (*JOINT_TYPES, *MOUNT_TYPES) if t == name), None)
+
+
+def primitive_kind(name: str) -> PrimitiveKind | None:
+    """The primitive solid literal spelled `name` (box, cylinder, sphere), or None."""
+    return next((k for k in PRIMITIVE_KINDS if k == name), None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,7 +49,7 @@ class Joint:
     """One joint of the tree; `origin` is the parent→joint transform, `axis` a unit vector."""
 
     name: str
-    type: str
+    type: JointType | MountType
     parent: str
     child: str
     origin: np.ndarray
@@ -64,7 +80,7 @@ class Shape:
     """A collision solid in its link's frame: box (full extents), cylinder (radius, length
     along z), sphere (radius) or mesh (vertices already scaled, faces wound outward)."""
 
-    kind: str
+    kind: ShapeKind
     origin: np.ndarray
     size: tuple[float, ...] = ()
     vertices: np.ndarray | None = None
