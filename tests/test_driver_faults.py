@@ -363,12 +363,13 @@ def test_wait_for_device(tmp_path, plan) -> None:
 def test_internal_error_exit_1_stops_and_logs_traceback(tmp_path, plan, monkeypatch) -> None:
     """A bug after ENABLE: exit 1, best-effort STOP, the traceback in the log's error record."""
     from eegrasp.driver import session as session_mod
+    from eegrasp.driver import session_steps
     from eegrasp.errors import EegraspError
 
     def broken(*a, **k):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(session_mod, "build_stream", broken)
+    monkeypatch.setattr(session_steps, "build_stream", broken)
     log = tmp_path / "run.jsonl"
     with inproc_emulator(tmp_path) as emu:
         opts = session_mod.SendOptions(port=emu.port, plan=str(plan), log=log, quiet=True)
