@@ -30,12 +30,10 @@ def test_help_lists_every_command() -> None:
 # ------------------------------------------------------------------ function length (issue #9 point 4)
 MAX_FUNCTION_LINES = 80
 
-#: Functions allowed over the limit, as "module path:qualified name" → why. Straight-line translations
-#: (one statement per field of a format, nothing to name) belong here for good; the others are being
-#: split by the helper that owns the file and must leave this list when they are (a stale entry fails).
-LONG_FUNCTION_ALLOWED: dict[str, str] = {
-    # owned by other work in progress (issue #9 points 1, 2, 5 and #11); remove when split
-}
+#: Functions allowed over the limit, as "module path:qualified name" → why. Only straight-line
+#: translations (one statement per field of a format, nothing to name) belong here; none does today.
+#: An entry whose function is back under the limit (or gone) fails the test, so the list only shrinks.
+LONG_FUNCTION_ALLOWED: dict[str, str] = {}
 
 
 @functools.cache
