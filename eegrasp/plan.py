@@ -93,6 +93,8 @@ class SettingsRecord:
     min_normal_force: float | None = None
     require_force_closure: bool | None = None
     cone_convention: str | None = None
+    contact_point: str | None = None  # pad | frame (issue #11); absent in older plans
+    clearance: float | None = None  # m, the pad model's whole-hand tolerance
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +109,7 @@ class ContactRecord:
     torsion_friction: float
     force: np.ndarray  # (3,) by the finger on the object
     motors_at_contact: np.ndarray  # (na,)
+    link: str | None = None  # pad model: the link that touches
 
 
 @dataclass(frozen=True)
@@ -315,12 +318,14 @@ def _from_result(result: PlanResult, hand: Hand, profile: str, sha: str, obj: Ob
                                 contact_method=settings.contact_method, contact_model=settings.contact_model,
                                 min_normal_force=settings.min_normal_force,
                                 require_force_closure=settings.require_force_closure,
-                                cone_convention=EDGE_CONVENTION),
+                                cone_convention=EDGE_CONVENTION, contact_point=settings.contact_point,
+                                clearance=settings.clearance),
         wrench=_arr(result.wrench),
         contacts=tuple(ContactRecord(finger=c.finger, point=_arr(c.point), normal=_arr(c.normal),
                                      friction=float(c.friction), torsion=float(c.torsion) if soft else 0.0,
                                      torsion_friction=float(c.torsion_friction) if soft else 0.0,
-                                     force=_arr(c.force), motors_at_contact=_arr(c.motors_at_contact))
+                                     force=_arr(c.force), motors_at_contact=_arr(c.motors_at_contact),
+                                     link=c.link or None)
                        for c in result.contacts),
         force_closure=ForceClosure(holds=bool(result.holds), margin=float(result.margin), metric=result.metric,
                                    characteristic_length=float(sq.max_semi_axis), selection=result.selection_method),
@@ -376,6 +381,8 @@ def _settings_dict(s: SettingsRecord) -> dict[str, Any]:
     _put(d, "min_normal_force", s.min_normal_force, _num)
     _put(d, "require_force_closure", s.require_force_closure)
     _put(d, "cone_convention", s.cone_convention)
+    _put(d, "contact_point", s.contact_point)
+    _put(d, "clearance", s.clearance, _num)
     return d
 
 
@@ -398,9 +405,11 @@ def _primitives_dict(p: Primitives) -> dict[str, Any]:
 
 def _contact_dict(c: ContactRecord) -> dict[str, Any]:
     """One `contacts[]` entry."""
-    return {"finger": c.finger, "point": _vec(c.point), "normal": _vec(c.normal), "friction": _num(c.friction),
-            "torsion": _num(c.torsion), "torsion_friction": _num(c.torsion_friction), "force": _vec(c.force),
-            "motors_at_contact": _vec(c.motors_at_contact)}
+    d = {"finger": c.finger, "point": _vec(c.point), "normal": _vec(c.normal), "friction": _num(c.friction),
+         "torsion": _num(c.torsion), "torsion_friction": _num(c.torsion_friction), "force": _vec(c.force),
+         "motors_at_contact": _vec(c.motors_at_contact)}
+    _put(d, "link", c.link)
+    return d
 
 
 def _region_dict(r: RegionRecord) -> dict[str, Any]:
@@ -674,6 +683,8 @@ def _parse_settings(r: _Reader, v: Any) -> SettingsRecord:
         min_normal_force=r.opt(s, "min_normal_force", "settings.", r.nonneg),
         require_force_closure=r.opt(s, "require_force_closure", "settings.", r.boolean),
         cone_convention=r.opt(s, "cone_convention", "settings.", r.string),
+        contact_point=r.opt(s, "contact_point", "settings.", r.string),
+        clearance=r.opt(s, "clearance", "settings.", r.nonneg),
     )
 
 
@@ -690,6 +701,7 @@ def _parse_contact(r: _Reader, v: Any, place: str, na: int) -> ContactRecord:
         torsion_friction=r.nonneg(r.req(c, "torsion_friction", p), p + "torsion_friction"),
         force=r.vec(r.req(c, "force", p), p + "force", 3),
         motors_at_contact=r.vec(r.req(c, "motors_at_contact", p), p + "motors_at_contact", na),
+        link=r.opt(c, "link", p, r.string),
     )
 
 

@@ -59,8 +59,8 @@ def plan_doc(hand, name: str, settings: PlanSettings | None = None, profile: Pat
     ("object02", ["finger_1", "finger_2", "finger_3", "thumb"]),
 ])
 def test_three_or_more_fingertips_grasp_in_force_closure(heri, name, fingers):
-    """Objects 01 and 02: ≥ 3 fingertips reach, the plan is ok and in force closure."""
-    doc = plan_doc(heri, name)
+    """Objects 01 and 02 (the paper's planning-point model): ≥ 3 fingertips reach, ok, force closure."""
+    doc = plan_doc(heri, name, PlanSettings(contact_point="frame"))
     assert doc["status"] == "ok" and doc["reason"] is None
     assert [c["finger"] for c in doc["contacts"]] == fingers
     assert doc["force_closure"]["holds"] is True and doc["force_closure"]["margin"] > 0
@@ -79,10 +79,48 @@ def test_three_or_more_fingertips_grasp_in_force_closure(heri, name, fingers):
 @pytest.mark.parametrize("name", ["sphere", "box", "cylinder", "ellipsoid"])
 @pytest.mark.parametrize("model", ["point", "soft"])
 def test_shipped_shapes_plan_and_pass_every_rule(heri, name, model):
-    """Every shipped shape HERI II reaches gives an ok plan valid by every rule, both contact models."""
-    doc = plan_doc(heri, name, PlanSettings(contact_model=model))
+    """Every shipped shape HERI II reaches gives an ok plan valid by every rule, both contact models
+    (the paper's planning-point model)."""
+    doc = plan_doc(heri, name, PlanSettings(contact_model=model, contact_point="frame"))
     assert doc["status"] == "ok"
     assert len(doc["contacts"]) >= 3 and doc["force_closure"]["holds"] is True
+
+
+@pytest.mark.parametrize("name,links", [
+    ("object01", ["LFP1_3", "LFP2_3", "LFP3_3", "SFP1_2"]),
+    ("object02", ["LFP1_2", "LFP2_3", "LFP3_2", "SFP1_2"]),
+    ("sphere", ["LFP1_2", "LFP2_2", "LFP3_2", "SFP1_2"]),
+    ("cylinder", ["LFP1_2", "LFP2_3", "LFP3_2", "SFP1_2"]),
+    ("ellipsoid", ["LFP1_3", "LFP2_3", "LFP3_3", "SFP1_2"]),
+])
+def test_pad_model_plans_touch_with_the_solids_that_touch_first(heri, name, links):
+    """The pad model (default): all four fingers touch, each with the solid that meets the object first
+    — the middle phalanx where it comes before the pad (modelled as the contact, with a warning) — the
+    plan is in force closure, and no link lies deeper than the clearance at the pre-grasp."""
+    doc = plan_doc(heri, name)
+    assert doc["status"] == "ok" and doc["force_closure"]["holds"] is True
+    assert doc["settings"]["contact_point"] == "pad"
+    assert [c["link"] for c in doc["contacts"]] == links
+    for c in doc["contacts"]:
+        tip = heri.finger(c["finger"]).tip
+        assert (c["link"] == tip) == (not any(w.startswith(f"{c['finger']} touches first") for w in doc["warnings"]))
+    assert doc["penetrating_links"] == []
+    assert sum(c["force"][2] for c in doc["contacts"]) == pytest.approx(9.80665 * load_object(
+        OBJECTS / f"{name}.yaml").mass, rel=1e-9)
+
+
+def test_pad_model_box_needs_more_friction(heri):
+    """The box with pads: the thumb's pad meets the box at motor 0.0067 rad (its frame would go 5 mm
+    deeper) and the contacts would need more friction than the pads' 0.5: no_grasp, where the frame model
+    says ok (and the simulation drops the box, docs/simulate.md)."""
+    import re
+
+    doc = plan_doc(heri, "box")
+    assert doc["status"] == "no_grasp"
+    m = re.search(r"would need friction μ ≥ ([0-9.]+)", doc["reason"])
+    assert m and 0.5 < float(m.group(1)) < 0.7, doc["reason"]
+    thumb = next(r for r in doc["regions"] if r["finger"] == "thumb")
+    assert thumb["crossings"][0]["motor_value"] == pytest.approx(0.00667, abs=1e-4)
 
 
 def test_object03_pinch_is_not_force_closure_and_friction_decides_balance(heri, tmp_path):
@@ -192,9 +230,10 @@ def test_reference_urdf_with_hand_data_plans_like_the_profile(rosee, tmp_path):
         "defaults: {friction: 0.5, torsion_friction: 0.002, stiffness: 1.981511, torque_limit: 3.3}\n"
         "actuators: [{name: motor_finger1}, {name: motor_finger2}, {name: motor_finger3}, {name: motor_thumb}]\n")
     hand = load_hand(prof)
+    frame = PlanSettings(contact_point="frame")  # the same kinematics; the solids differ (STL vs boxes)
     for name in ("object01", "object02"):
-        a = plan_doc(hand, name, profile=prof)
-        b = plan_doc(load_hand(HERI), name)
+        a = plan_doc(hand, name, frame, profile=prof)
+        b = plan_doc(load_hand(HERI), name, frame)
         assert a["status"] == b["status"] == "ok"
         assert [c["finger"] for c in a["contacts"]] == [c["finger"] for c in b["contacts"]]
         for ca, cb in zip(a["contacts"], b["contacts"], strict=True):

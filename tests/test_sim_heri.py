@@ -15,14 +15,14 @@ import pytest
 from tests.conftest import OBJECTS, PROFILES, REPO, run_cli
 
 
-def _plan(tmp_path: Path, name: str) -> dict:
+def _plan(tmp_path: Path, name: str, *extra: str) -> dict:
     pytest.importorskip("mujoco")
     pytest.importorskip("eegrasp.planner.pipeline", reason="the planner is not on this branch")
     obj = OBJECTS / f"{name}.yaml"
     if not obj.is_file():
         pytest.skip(f"{obj} not present")
     out = tmp_path / f"{name}.plan.json"
-    r = run_cli("plan", str(PROFILES.relative_to(REPO) / "heri_ii.yaml"), str(obj), "-o", str(out), cwd=REPO)
+    r = run_cli("plan", str(PROFILES.relative_to(REPO) / "heri_ii.yaml"), str(obj), "-o", str(out), *extra, cwd=REPO)
     assert r.returncode == 0, r.stderr
     return json.loads(out.read_text())
 
@@ -49,9 +49,10 @@ def test_heri_ii_plan_holds_under_gravity(tmp_path: Path, name: str) -> None:
 
 @pytest.mark.parametrize("name", ["sphere", "cylinder", "box", "ellipsoid"])
 def test_shipped_shapes_hold_with_disturbances(tmp_path: Path, name: str) -> None:
-    """The shipped shapes are placed where HERI II grasps them: the plans hold in physics, disturbances
-    (±25 % of the weight along each axis) included."""
-    plan = _plan(tmp_path, name)
+    """The shipped shapes are placed where HERI II grasps them: the paper's planning-point plans hold in
+    physics, disturbances (±25 % of the weight along each axis) included (they squeeze 2–6 × harder than
+    planned, docs/simulate.md)."""
+    plan = _plan(tmp_path, name, "--contact-point", "frame")
     assert plan["status"] == "ok" and plan["force_closure"]["holds"] is True
     rep = _simulate(tmp_path / f"{name}.plan.json")
     assert rep["held"] is True, [(p["name"], p.get("max_displacement_m"), p.get("max_rotation_deg"))
@@ -120,3 +121,52 @@ def test_object03_pinch_line_lies_outside_the_friction_cones() -> None:
     mu = hand.finger("thumb").friction
     assert tilt == pytest.approx(28.17, abs=0.05)
     assert tilt > np.degrees(np.arctan(mu)) == pytest.approx(26.565, abs=1e-3)
+
+
+def _near_links(plan: dict, name: str) -> dict[str, float]:
+    """The planner's own distance of every HERI II link to the object at the planned pre-grasp."""
+    from eegrasp.hand import load_hand
+    from eegrasp.objects.io import load_object
+    from eegrasp.planner.clearance import hand_solids
+    from eegrasp.planner.touch import feature_values
+
+    hand = load_hand(PROFILES / "heri_ii.yaml")
+    sq = load_object(OBJECTS / f"{name}.yaml").superquadric
+    geom = hand_solids(hand)
+    vals, _ = feature_values(geom, hand.fk(np.array(plan["motors"]["pregrasp"])[None]), sq,
+                             np.full((1, geom.n_shapes), -1.0))
+    out: dict[str, float] = {}
+    for b in range(geom.n_shapes):
+        link = geom.links[geom.shape_link[b]]
+        out[link] = min(out.get(link, np.inf), float(vals[0, b]))
+    return out
+
+
+@pytest.mark.parametrize("name", ["object01", "object02", "sphere", "cylinder", "ellipsoid"])
+def test_pad_plans_predict_the_simulated_hand(tmp_path: Path, name: str) -> None:
+    """Pad-model plans of objects 01, 02 and every shipped shape that plans ok, replayed in MuJoCo:
+    at the planned pre-grasp no link is more than 0.5 mm inside the object (MuJoCo's signed distance),
+    every finger's motor stops within 0.01 rad of its planned contact value, and the object is held
+    under gravity. Where MuJoCo's fingers touch with exactly the planned solids, the contact points lie
+    within 3 mm of the planned ones and each loaded finger's torque within ±30 % of the planned one.
+    Where a finger also touches with a second phalanx (object 01, ellipsoid), that phalanx lies within
+    0.5 mm of the object at the planned pre-grasp (a near-simultaneous double contact the one-contact-
+    per-finger model cannot carry): the squeeze closes that gap through the couplings' compliance."""
+    plan = _plan(tmp_path, name)
+    assert plan["status"] == "ok", plan["reason"]
+    rep = _simulate(tmp_path / f"{name}.plan.json")
+    assert rep["held_under_gravity"] is True
+    cmp = rep["plan_vs_simulation"]
+    assert cmp["pregrasp_penetration"]["max_m"] <= 0.0005
+    assert cmp["max_motor_error_rad"] <= 0.01
+    planned = {c["finger"]: c["link"] for c in plan["contacts"]}
+    extra = {r["finger"]: set(r["simulated_links"]) - {planned[r["finger"]]} for r in cmp["per_finger"]}
+    if not any(extra.values()):
+        assert cmp["max_point_offset_m"] <= 0.003
+        lo, hi = cmp["loaded_torque_ratio_range"]
+        assert 0.7 <= lo and hi <= 1.3
+        return
+    near = _near_links(plan, name)
+    for finger, links in extra.items():
+        for link in links:
+            assert 0.0 <= near[link] <= 0.0005, (finger, link, near[link])

@@ -130,3 +130,30 @@ def test_link_depths_and_the_clearance_verdict(gripper):
     assert [n for n, _ in penetrations(gripper, poses, sunk, 0.0005)] == ["palm"]
     clear = Superquadric([0.01, 0.01, 0.01], [0.1, 0.1], [0.0, 0.0, 0.041], np.eye(3))
     assert penetrations(gripper, poses, clear, 0.0005) == []
+
+
+def test_spherical_pad_plan_contact_motor_and_force_follow_from_r(tmp_path):
+    """The whole plan for the sphere-pad gripper holding a 200 g box by friction: contact at the face
+    point in front of each sphere, pre-grasp motor JAW − w − r, each jaw f_n = mg/(2μ) and f_z = mg/2,
+    slide force 2 f_n (both jaws on one motor), final = pre-grasp + 2 f_n / k. The paper's frame
+    model puts the sphere's centre on the face instead: pre-grasp JAW − w, r further."""
+    from eegrasp.planner.pipeline import Planner, PlanSettings, PrimitiveColumn
+
+    r, w, m, g = 0.005, 0.015, 0.2, 9.80665
+    hand = sphere_gripper(tmp_path, r)
+    box = Superquadric([0.02, w, 0.02], [0.1, 0.1], [0.0, 0.0, PAD_Z], np.eye(3), "box")
+    prims = [PrimitiveColumn("close", "singleJointMultipleTips_2", ("left", "right"), np.array([0.047]))]
+    mu, k = hand.finger("left").friction, float(hand.data.stiffness[0])
+    res = Planner(PlanSettings()).plan(hand, box, np.array([0, 0, -m * g, 0, 0, 0]), prims)
+    assert res.status == "ok"
+    fn = m * g / (2 * mu)
+    for c, side in zip(res.contacts, (1.0, -1.0), strict=True):
+        np.testing.assert_allclose(c.point, [0.0, side * w, PAD_Z], atol=1e-9)
+        np.testing.assert_allclose(c.normal, [0.0, -side, 0.0], atol=1e-9)
+        np.testing.assert_allclose(c.force, [0.0, -side * fn, m * g / 2], rtol=1e-7, atol=1e-9)
+        assert c.link == f"{'left' if side > 0 else 'right'}_pad"
+    assert res.motors["pregrasp"][0] == pytest.approx(JAW - w - r, abs=2e-8)
+    assert res.motors["torque"][0] == pytest.approx(2 * fn, rel=1e-7)
+    assert res.motors["final"][0] == pytest.approx(JAW - w - r + 2 * fn / k, abs=2e-8)
+    frame = Planner(PlanSettings(contact_point="frame")).plan(hand, box, np.array([0, 0, -m * g, 0, 0, 0]), prims)
+    assert frame.motors["pregrasp"][0] == pytest.approx(JAW - w, abs=1e-9)

@@ -14,7 +14,7 @@ from eegrasp.cli.show import check_output, draw_plan
 from eegrasp.errors import InputError
 
 if TYPE_CHECKING:
-    from eegrasp.planner.pipeline import ContactMethod, ContactModel
+    from eegrasp.planner.pipeline import ContactMethod, ContactModel, ContactPoint
 
 
 def parse_wrench(text: str) -> list[float]:
@@ -55,6 +55,10 @@ def plan(
     require_force_closure: Annotated[
         bool, typer.Option(help="Answer no_grasp when the contacts are not in force closure.")
     ] = False,
+    contact_point: Annotated[str, typer.Option(
+        help="pad: first touch of the fingers' collision geometry | frame: the paper's planning point.")] = "pad",
+    clearance: Annotated[float, typer.Option(
+        help="Pad model: no link may lie deeper than this inside the object at the pre-grasp, in mm.")] = 0.5,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
     output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
     show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
@@ -79,7 +83,8 @@ def plan(
     settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed,
                             contact_method=cast("ContactMethod", contact_method),
                             contact_model=cast("ContactModel", contact_model),
-                            torsion_friction=torsion_friction, require_force_closure=require_force_closure)
+                            torsion_friction=torsion_friction, require_force_closure=require_force_closure,
+                            contact_point=cast("ContactPoint", contact_point), clearance=clearance * 1e-3)
     out_path = check_output_path(output, "-o") if output is not None else None
     if show is not None:
         check_output(show)

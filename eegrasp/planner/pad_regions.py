@@ -165,9 +165,14 @@ def sweep_regions(hand: Any, sweeps: list[Workspace], sq: Any, gap: float) -> di
         sampled = int(np.count_nonzero((v >= -gap) & (v <= SURFACE_TOL)))
         k, t = found[w.finger]
         if k < 0:
-            d = _closest(hg, w.finger, poses[where[w.finger]], sq)
-            out[w.finger] = _region(w.finger, [], (), None, sampled, na,
-                                    f"closest approach {d * 1e3:.1f} mm from the surface")
+            kc, tc = _closest(hg, w.finger, poses[where[w.finger]], sq)
+            if tc.value <= SURFACE_TOL:  # grazes the surface without entering: a touch at that sample
+                (aid,) = w.actuator_ids
+                stroke = float(w.qa[kc, aid] - w.qa[0, aid]) / float(w.qa[-1, aid] - w.qa[0, aid])
+                out[w.finger] = _region(w.finger, [(w.qa[kc].copy(), tc)], (), stroke, sampled, na)
+            else:
+                out[w.finger] = _region(w.finger, [], (), None, sampled, na,
+                                        f"closest approach {tc.value * 1e3:.1f} mm from the surface")
         elif k == 0:
             assert t is not None
             if t.value >= -gap:
@@ -192,14 +197,14 @@ def sweep_regions(hand: Any, sweeps: list[Workspace], sq: Any, gap: float) -> di
     return out
 
 
-def _closest(hg: HandGeometry, finger: str, poses: np.ndarray, sq: Any) -> float:
-    """Distance of the finger's geometry at the sample of smallest bound (evaluated exactly)."""
+def _closest(hg: HandGeometry, finger: str, poses: np.ndarray, sq: Any) -> tuple[int, Touch]:
+    """The sweep sample of smallest bound and the finger's nearest feature there (evaluated exactly)."""
     b = shape_bounds(hg.geom, poses, sq)[:, hg.shapes[finger]].min(axis=1)
     k = int(np.argmin(b))
     force = np.full((1, hg.geom.n_shapes), np.inf)
     force[0, hg.shapes[finger]] = -1.0
-    vals, _ = feature_values(hg.geom, poses[k : k + 1], sq, force)
-    return float(vals[0, hg.shapes[finger]].min())
+    vals, best = feature_values(hg.geom, poses[k : k + 1], sq, force)
+    return k, touch_at(hg.geom, poses[k : k + 1], 0, vals, best, sq, hg.shapes[finger])
 
 
 def path_regions(hand: Any, ws: Workspace, sq: Any, gap: float) -> Region:

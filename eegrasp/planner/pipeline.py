@@ -20,10 +20,12 @@ import numpy as np
 
 from eegrasp.constants import RESIDUAL_TOL, SAME_VALUE_TOL
 from eegrasp.errors import InputError
+from eegrasp.planner.clearance import CLEARANCE, clearance_reason, penetrations
 from eegrasp.planner.closure import metric
 from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
-from eegrasp.planner.motors import contact_jacobians, motor_targets
+from eegrasp.planner.motors import contact_jacobians, motor_targets, point_jacobians
+from eegrasp.planner.pad_regions import pad_contact_regions
 from eegrasp.planner.regions import (
     Region,
     contact_regions,
@@ -41,9 +43,11 @@ if TYPE_CHECKING:
 
 ContactMethod = Literal["exact", "milp"]
 ContactModel = Literal["point", "soft"]
+ContactPoint = Literal["pad", "frame"]
 PlanStatus = Literal["ok", "no_grasp"]
 CONTACT_METHODS: tuple[ContactMethod, ...] = get_args(ContactMethod)
 CONTACT_MODELS: tuple[ContactModel, ...] = get_args(ContactModel)
+CONTACT_POINTS: tuple[ContactPoint, ...] = get_args(ContactPoint)
 ETA_BOUNDS = {"pregrasp": (0.0, 1.0), "grasp": (-1.0, 1.0), "final": (0.0, 1.0)}
 MOTOR_KEYS = ("pregrasp", "grasp", "final", "torque")
 PHASES = ("pregrasp", "grasp", "final")
@@ -66,9 +70,16 @@ class PlanSettings:
     torsion_friction: float | None = None  # γ (m) for soft contacts; default: each finger's profile value
     require_force_closure: bool = False
     min_normal_force: float = 0.1  # N: f_n ≥ f_min keeps every finger in contact
+    contact_point: ContactPoint = "pad"  # pad: first touch of the collision solids | frame: the paper's point
+    clearance: float = CLEARANCE  # m, pad model: no link deeper than this inside the object at the pre-grasp
 
     def __post_init__(self) -> None:
         check_settings(self)
+
+    @property
+    def pad(self) -> bool:
+        """True for the pad contact model (first touch of the fingers' collision geometry)."""
+        return self.contact_point == "pad"
 
     @property
     def soft(self) -> bool:
@@ -98,6 +109,7 @@ class PlannedContact:
     force: np.ndarray
     torsion: float
     motors_at_contact: np.ndarray
+    link: str = ""  # pad model: the touching link (the tip, or a phalanx that touches first); "" for frame
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -162,6 +174,11 @@ def check_settings(settings: PlanSettings) -> None:
     if settings.contact_model not in CONTACT_MODELS:
         raise InputError.at("--contact-model", None, f"unknown model {settings.contact_model!r}",
                             "use point or soft")
+    if settings.contact_point not in CONTACT_POINTS:
+        raise InputError.at("--contact-point", None, f"unknown contact point {settings.contact_point!r}",
+                            "use pad (first touch of the collision geometry) or frame (the paper's point)")
+    if not (np.isfinite(settings.clearance) and settings.clearance >= 0):
+        raise InputError.at("--clearance", None, f"clearance {settings.clearance * 1e3:g} mm", "use a length ≥ 0")
     if not 2 <= settings.samples <= MAX_SAMPLES:
         raise InputError.at("--samples", None, f"{settings.samples} samples",
                             f"use 2 to {MAX_SAMPLES} (paper: 120)")
@@ -262,6 +279,8 @@ class _Chosen:
     points: np.ndarray  # (m, 3) palm frame
     normals: np.ndarray  # (m, 3) unit, into the object
     q_at: np.ndarray  # (m, na) actuator values reaching each point
+    links: tuple[str, ...]  # the link carrying each contact (pad model: the touching link; frame: contact link)
+    local: np.ndarray | None  # (m, 3) pad model: the touching point in that link's frame
     friction: tuple[float, ...]
     gamma: tuple[float, ...]  # torsional friction (0 for point contacts)
     holds: bool
@@ -277,6 +296,7 @@ class _Pregrasp:
     poses: np.ndarray  # (n_links, 4, 4)
     penetrating: tuple[tuple[str, float], ...]
     warnings: tuple[str, ...]
+    violation: str | None = None  # pad model: the whole-hand rule's no_grasp reason
 
 
 @dataclass(frozen=True)
@@ -290,10 +310,12 @@ class _Grasp:
 
 
 def _surface(hand: Hand, sq: Superquadric, s: PlanSettings) -> tuple[float, _Surface]:
-    """Fingertip workspaces, then contact regions (exact first crossings); returns the split time too."""
+    """Fingertip workspaces, then contact regions: the first touch of each finger's collision geometry
+    (pad model) or the exact first crossing of its planning frame (frame model); returns the split time."""
     ws = fingertip_workspaces(hand, s.samples, s.seed)
     t_ws = time.perf_counter()
-    regions = shared_actuator_stops(hand, contact_regions(hand, ws, sq.radial_distance, s.gap))
+    found = pad_contact_regions(hand, ws, sq, s.gap) if s.pad else contact_regions(hand, ws, sq.radial_distance, s.gap)
+    regions = shared_actuator_stops(hand, found)
     return t_ws, _Surface(regions, first_contact_order(regions))
 
 
@@ -314,6 +336,9 @@ def _choose(hand: Hand, sq: Superquadric, s: PlanSettings, regions: tuple[Region
         points=np.array([r.points[i] for r, i in zip(chosen, sel.indices, strict=True)]),
         normals=np.array([n[i] for n, i in zip(normals_in, sel.indices, strict=True)]),
         q_at=np.array([r.qa[i] for r, i in zip(chosen, sel.indices, strict=True)]),
+        links=tuple(r.links[i] if r.links else f.contact_link for r, i, f in zip(chosen, sel.indices, cf, strict=True)),
+        local=(np.array([r.local_points[i] for r, i in zip(chosen, sel.indices, strict=True)])  # type: ignore[index]
+               if s.pad else None),
         friction=mu, gamma=gamma, holds=sel.holds, margin=sel.margin, method=sel.method,
     )
 
@@ -336,8 +361,13 @@ def _pregrasp(hand: Hand, sq: Superquadric, s: PlanSettings, q_open: np.ndarray,
                         + (" (two point contacts cannot resist torque about the line through them)"
                            if len(c.fingers) == 2 and not s.soft else ""))
     qj = hand.joint_positions(q_pre[None, :])
-    exclude = {f.tip for f in c.fingers} | {f.contact_link for f in c.fingers}
     poses = np.asarray(hand.fk_joints(qj), dtype=float)[0]
+    if s.pad:
+        pen = tuple(penetrations(hand, poses, sq, s.clearance))
+        warnings += [f"{f.name} touches first with {link}, not its tip {f.tip}: the contact is modelled on that link"
+                     for f, link in zip(c.fingers, c.links, strict=True) if link != f.tip]
+        return _Pregrasp(q_pre, poses, pen, tuple(warnings), clearance_reason(list(pen), s.clearance))
+    exclude = {f.tip for f in c.fingers} | {f.contact_link for f in c.fingers}
     pen = tuple(penetrating_links(hand, q_pre, sq.radial_distance, s.gap, exclude, poses))
     for link, depth in pen:
         warnings.append(f"link {link} penetrates the object by {depth * 1e3:.1f} mm at the pre-grasp configuration")
@@ -346,9 +376,13 @@ def _pregrasp(hand: Hand, sq: Superquadric, s: PlanSettings, q_open: np.ndarray,
 
 def _force_input(hand: Hand, sq: Superquadric, s: PlanSettings, wrench: np.ndarray, c: _Chosen,
                  pre: _Pregrasp) -> ForceInput:
-    """The force-distribution problem (eq. 19) with J·T at the pre-grasp configuration."""
+    """The force-distribution problem (eq. 19) with J·T at the pre-grasp configuration, at the contacts
+    (pad model: the touching points of the touching links)."""
     T = np.asarray(hand.transmission(pre.q[None, :]), dtype=float)[0]
-    _, Jq = contact_jacobians(hand, pre.poses, list(c.fingers))
+    if c.local is not None:
+        _, Jq = point_jacobians(hand, pre.poses, list(c.links), c.local)
+    else:
+        _, Jq = contact_jacobians(hand, pre.poses, list(c.fingers))
     J = Jq @ T  # ∂p/∂q_a through the couplings: τ_a = Tᵀ Jᵀ f (eqs. 3, 4)
     k = np.asarray(hand.data.stiffness, dtype=float)
     lower, upper = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
@@ -392,7 +426,7 @@ def _contacts(c: _Chosen, fs: ForceSolution) -> tuple[PlannedContact, ...]:
     """The chosen contacts with the forces the fingers apply there."""
     return tuple(
         PlannedContact(f.name, c.points[i], c.normals[i], c.friction[i], c.gamma[i], fs.forces[i],
-                       float(fs.torsion[i]), c.q_at[i])
+                       float(fs.torsion[i]), c.q_at[i], c.links[i] if c.local is not None else "")
         for i, f in enumerate(c.fingers))
 
 
@@ -450,6 +484,9 @@ def _plan(pl: Planner, hand: Hand, sq: Superquadric, wrench: np.ndarray,
     clock.mark("selection")
     pre = _pregrasp(hand, sq, s, q_open, chosen)
     run.warnings.extend(pre.warnings)
+    if pre.violation is not None:  # the whole hand against the object (pad model): no link inside
+        return _finish(run, status="no_grasp", reason=pre.violation, motors=idle, holds=chosen.holds,
+                       margin=chosen.margin, method=chosen.method, penetrating=pre.penetrating)
     g = _grasp(pl, hand, _force_input(hand, sq, s, wrench, chosen, pre), pre.q, clock)
     run.warnings.extend(g.warnings)
     fs = g.forces
