@@ -16,6 +16,11 @@ from eegrasp.errors import InputError
 if TYPE_CHECKING:
     from eegrasp.planner.pipeline import ContactMethod, ContactModel, ContactPoint
 
+ContactPointOpt = Annotated[str, typer.Option(
+    help="pad: first touch of the fingers' collision geometry | frame: the paper's planning point.")]
+ClearanceOpt = Annotated[float, typer.Option(
+    help="Pad model: no link may lie deeper than this inside the object at the pre-grasp, in mm.")]
+
 
 def parse_wrench(text: str) -> list[float]:
     """Parse `--wrench "fx,fy,fz,mx,my,mz"` (N, N·m, palm frame) into six finite floats."""
@@ -55,10 +60,8 @@ def plan(
     require_force_closure: Annotated[
         bool, typer.Option(help="Answer no_grasp when the contacts are not in force closure.")
     ] = False,
-    contact_point: Annotated[str, typer.Option(
-        help="pad: first touch of the fingers' collision geometry | frame: the paper's planning point.")] = "pad",
-    clearance: Annotated[float, typer.Option(
-        help="Pad model: no link may lie deeper than this inside the object at the pre-grasp, in mm.")] = 0.5,
+    contact_point: ContactPointOpt = "pad",
+    clearance: ClearanceOpt = 0.5,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
     output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
     show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
