@@ -82,12 +82,23 @@ def tri_dex_exact_vs_milp() -> None:
               f"{r['milp'].margin:10.5f}{r['milp'].timing_ms['selection']:10.1f}")
 
 
+def pad_vs_frame(hand, repeat: int) -> None:
+    """p50 per pose with the pad contact model (default) and the paper's planning point, interleaved."""
+    print(f"pad vs frame contact point, {repeat} runs each (ms): object, frame p50, pad p50, pad regions, ratio")
+    for obj in OBJECTS:
+        fr, _, _ = in_process(hand, PlanSettings(contact_point="frame"), obj, repeat)
+        pd, split, res = in_process(hand, PlanSettings(contact_point="pad"), obj, repeat)
+        print(f"{obj.stem:<12}{fr:8.2f}{pd:8.2f}{split['regions']:8.2f}{pd / fr:7.2f}  ({res.status})")
+
+
 def main() -> None:
     """Print the figures."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--tri-dex", action="store_true", help="also exact vs milp on tri_dex (multi-point regions)")
     ap.add_argument("--primitives", help="primitives file for the end-to-end runs (default: extracted on the fly)")
+    ap.add_argument("--contact-point", default="pad", choices=["pad", "frame"],
+                    help="contact model of the main table (the pad-vs-frame table always shows both)")
     a = ap.parse_args()
     hand = load_hand(REPO / "profiles" / "heri_ii.yaml")
     in_process(hand, PlanSettings(), OBJECTS[0], 3)  # process-wide warm-up (first calls into scipy/qhull)
@@ -95,12 +106,14 @@ def main() -> None:
     print(f"{'object':<12}{'status':<10}{'p50':>7}  {'workspaces':>10}{'regions':>9}{'selection':>10}"
           f"{'forces':>8}{'motors':>8}{'decomp':>8}   exact ε / ms   milp ε / ms")
     for obj in OBJECTS:
-        p50, split, res = in_process(hand, PlanSettings(), obj, a.repeat)
-        p50m, _, resm = in_process(hand, PlanSettings(contact_method="milp"), obj, max(3, a.repeat // 5))
+        p50, split, res = in_process(hand, PlanSettings(contact_point=a.contact_point), obj, a.repeat)
+        p50m, _, resm = in_process(hand, PlanSettings(contact_method="milp", contact_point=a.contact_point), obj,
+                                   max(3, a.repeat // 5))
         print(f"{obj.stem:<12}{res.status:<10}{p50:7.2f}  {split['workspaces']:10.2f}{split['regions']:9.2f}"
               f"{split['selection']:10.2f}{split['forces']:8.2f}{split['motors']:8.2f}{split['decomposition']:8.2f}"
               f"   {res.margin:.5f} / {split['selection']:.2f}   {resm.margin:.5f} / "
               f"{resm.timing_ms['selection']:.2f}")
+    pad_vs_frame(hand, a.repeat)
     if a.tri_dex:
         tri_dex_exact_vs_milp()
     base = ["profiles/heri_ii.yaml", "objects/object01.yaml", "--no-timing"]

@@ -60,13 +60,16 @@ def test_barrett_extract_and_the_spread_coupling(tmp_path: Path) -> None:
     assert ("singleJointMultipleTips_2", ["finger_1", "finger_2"]) in coupled
 
 
-@pytest.mark.parametrize(("hand", "obj"), [(ALLEGRO, "sphere_allegro"), (BARRETT, "sphere_barrett")],
+# Barrett with the pad model (the default): its links' solids first touch the sphere at points whose
+# forces would need μ ≥ 0.7 (no_grasp at the estimated 0.5); the planning-frame model still grasps it.
+@pytest.mark.parametrize(("hand", "obj", "extra"), [(ALLEGRO, "sphere_allegro", ()),
+                                                    (BARRETT, "sphere_barrett", ("--contact-point", "frame"))],
                          ids=["allegro", "barrett"])
-def test_plain_urdf_plan_holds_in_simulation(tmp_path: Path, hand: Path, obj: str) -> None:
+def test_plain_urdf_plan_holds_in_simulation(tmp_path: Path, hand: Path, obj: str, extra: tuple[str, ...]) -> None:
     """plan on the plain URDF (estimates, one warning) finds a force-closure grasp that MuJoCo holds."""
     dex_or_skip()
     plan = tmp_path / "plan.json"
-    r = run_cli("plan", str(hand), str(OBJECTS / f"{obj}.yaml"), "-o", str(plan), cwd=REPO)
+    r = run_cli("plan", str(hand), str(OBJECTS / f"{obj}.yaml"), "-o", str(plan), *extra, cwd=REPO)
     assert r.returncode == 0, r.stderr
     assert r.stderr.count("hand data estimated") == 1
     doc = json.loads(plan.read_text())

@@ -10,9 +10,10 @@ the contact is *modelled on that phalanx* (the finger's force acts there) and th
 1-actuator fingers: the sweep (the workspace's samples, open → closed) is screened with each shape's
 bounding-box bound; candidate samples are evaluated in order until the first touching one, and the
 touch is refined on the motor value (touch.refine_segments). Multi-actuator fingers: sampled
-configurations whose geometry lies within the surface band are kept, each moved back along its
-straight path from the open configuration to where that path first touches (so every kept point is
-a touch reached from outside, with no penetration).
+configurations whose geometry lies within the surface band (topped up to MAX_CANDIDATES with the
+least deep configurations inside) are each moved back along the straight path from the open
+configuration to where that path first touches (so every kept point is a touch reached from
+outside, with no penetration).
 """
 
 from __future__ import annotations
@@ -34,9 +35,16 @@ from eegrasp.planner.touch import (
     shape_bounds,
     touch_at,
 )
-from eegrasp.planner.workspace import Workspace, disjoint_groups, open_configuration
+from eegrasp.planner.workspace import (
+    Workspace,
+    disjoint_groups,
+    finger_samples,
+    fingertip_workspaces,
+    open_configuration,
+)
 
 CHUNK = 12  # sweep samples evaluated per batch while looking for the first touch
+MAX_CANDIDATES = 16  # multi-actuator fingers: at least this many sampled configurations are moved to a touch
 PATH_STEPS = 8
 
 
@@ -150,13 +158,35 @@ def _first_touches(hg: HandGeometry, poses: np.ndarray, where: dict[str, slice],
     return values, found
 
 
-def sweep_regions(hand: Any, sweeps: list[Workspace], sq: Any, gap: float) -> dict[str, Region]:
+SweepPoses = tuple[np.ndarray, dict[str, slice]]
+
+
+def pad_workspaces(hand: Any, n: int, seed: int) -> tuple[tuple[Workspace, ...], SweepPoses | None]:
+    """Workspaces (eqs. 10, 11) and, when every finger has one actuator, the link poses of the sweeps
+    from the SAME single FK call (the planning points are read off those poses)."""
+    fingers = [f for f in hand.fingers if len(f.actuator_ids) > 0]
+    if any(len(f.actuator_ids) != 1 for f in fingers):
+        return fingertip_workspaces(hand, n, seed), None
+    bare = [Workspace(f.name, tuple(int(i) for i in f.actuator_ids),
+                      finger_samples(hand, tuple(int(i) for i in f.actuator_ids), n, seed + k), np.zeros((0, 3)))
+            for k, f in enumerate(fingers)]
+    poses, where = _sweep_poses(hand, bare)
+    out = []
+    for f, w in zip(fingers, bare, strict=True):
+        T = poses[where[f.name], hand.link_index[f.contact_link]]
+        pts = T[:, :3, :3] @ np.asarray(f.contact_offset, dtype=float) + T[:, :3, 3]
+        out.append(Workspace(w.finger, w.actuator_ids, w.qa, pts))
+    return tuple(out), (poses, where)
+
+
+def sweep_regions(hand: Any, sweeps: list[Workspace], sq: Any, gap: float,
+                  sweep_poses: SweepPoses | None = None) -> dict[str, Region]:
     """Regions of 1-actuator fingers: the first touch of each finger's geometry along its sweep."""
     if not sweeps:
         return {}
     hg = hand_geometry(hand)
     na = hand.n_actuators
-    poses, where = _sweep_poses(hand, sweeps)
+    poses, where = sweep_poses if sweep_poses is not None else _sweep_poses(hand, sweeps)
     values, found = _first_touches(hg, poses, where, sq)
     out: dict[str, Region] = {}
     segs: dict[str, Segment] = {}
@@ -222,6 +252,9 @@ def path_regions(hand: Any, ws: Workspace, sq: Any, gap: float) -> Region:
         vals, _ = feature_values(hg.geom, poses[live], sq, force)
         values[live] = vals[:, mine].min(axis=1)
     band = np.flatnonzero((values >= -gap) & (values <= SURFACE_TOL))
+    if len(band) < MAX_CANDIDATES:  # few samples in the band: move inside ones back to their first touch too
+        inside = np.flatnonzero(values < -gap)
+        band = np.concatenate([band, inside[np.argsort(-values[inside], kind="stable")][: MAX_CANDIDATES - len(band)]])
     if len(band) == 0:
         note = (f"closest approach {np.min(values) * 1e3:.1f} mm from the surface" if np.min(values) > 0
                 else "every sampled surface point lies behind the object")
@@ -246,10 +279,11 @@ def path_regions(hand: Any, ws: Workspace, sq: Any, gap: float) -> Region:
     return _region(ws.finger, touches, (), None, len(band), na, note)
 
 
-def pad_contact_regions(hand: Any, workspaces: tuple[Workspace, ...], sq: Any, gap: float) -> tuple[Region, ...]:
+def pad_contact_regions(hand: Any, workspaces: tuple[Workspace, ...], sq: Any, gap: float,
+                        sweep_poses: SweepPoses | None = None) -> tuple[Region, ...]:
     """ℛ (eq. 12) of the pad model: one region per workspace, in the hand's finger order."""
     sweeps = [w for w in workspaces if len(w.actuator_ids) == 1]
-    out = sweep_regions(hand, sweeps, sq, gap)
+    out = sweep_regions(hand, sweeps, sq, gap, sweep_poses if len(sweeps) == len(workspaces) else None)
     for w in workspaces:
         if w.finger not in out:
             out[w.finger] = path_regions(hand, w, sq, gap)

@@ -25,7 +25,7 @@ from eegrasp.planner.closure import metric
 from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
 from eegrasp.planner.motors import contact_jacobians, motor_targets, point_jacobians
-from eegrasp.planner.pad_regions import pad_contact_regions
+from eegrasp.planner.pad_regions import pad_contact_regions, pad_workspaces
 from eegrasp.planner.regions import (
     Region,
     contact_regions,
@@ -312,9 +312,14 @@ class _Grasp:
 def _surface(hand: Hand, sq: Superquadric, s: PlanSettings) -> tuple[float, _Surface]:
     """Fingertip workspaces, then contact regions: the first touch of each finger's collision geometry
     (pad model) or the exact first crossing of its planning frame (frame model); returns the split time."""
-    ws = fingertip_workspaces(hand, s.samples, s.seed)
-    t_ws = time.perf_counter()
-    found = pad_contact_regions(hand, ws, sq, s.gap) if s.pad else contact_regions(hand, ws, sq.radial_distance, s.gap)
+    if s.pad:
+        ws, sweep = pad_workspaces(hand, s.samples, s.seed)
+        t_ws = time.perf_counter()
+        found = pad_contact_regions(hand, ws, sq, s.gap, sweep)
+    else:
+        ws = fingertip_workspaces(hand, s.samples, s.seed)
+        t_ws = time.perf_counter()
+        found = contact_regions(hand, ws, sq.radial_distance, s.gap)
     regions = shared_actuator_stops(hand, found)
     return t_ws, _Surface(regions, first_contact_order(regions))
 
