@@ -18,6 +18,7 @@ outside, with no penetration).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -271,7 +272,7 @@ def path_regions(hand: Any, ws: Workspace, sq: Any, gap: float) -> Region:
         j = int(hits[0]) if len(hits) else PATH_STEPS  # grazing within the tolerance: the sample itself
         g.a, g.b = float(steps[j - 1]), float(steps[j])
         g.va, g.vb = float(pv[i, j - 1]), float(pv[i, j])
-        g.touch = touch(i, j)
+        g.pending = functools.partial(touch, i, j)
         segs.append(g)
     refine_segments(hand, hg.geom, segs, sq, q0)
     touches = [(g.config(np.array([g.b]))[0], g.touch) for g in segs if g.touch is not None and g.vb <= SURFACE_TOL]

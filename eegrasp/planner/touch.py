@@ -307,21 +307,18 @@ def _link_features(geom: Geometry, poses: np.ndarray, row: int, link: int, sq: A
     """Every feature of one link at one row: values (K,), link-side points and object points (K, 3)."""
     T = poses[row, geom.link_ids[link]]
     R, t = T[:3, :3], T[:3, 3]
-    shapes = np.flatnonzero(geom.shape_link == link)
     vals, pad, obj = [], [], []
-    pk = np.flatnonzero(np.isin(geom.point_shape, shapes))
+    pk, fk, sk = _link_index(geom, link)
     if len(pk):
         w = geom.points[pk] @ R.T + t
         vals.append(sq.radial_distance(w))
         pad.append(w)
         obj.append(sq.radial_projection(w))
-    fk = np.flatnonzero(np.isin(geom.face_shape, shapes))
     if len(fk):
         v, x, w = _face_values(geom, np.repeat(R[None], len(fk), 0), np.repeat(t[None], len(fk), 0), sq, fk)
         vals.append(v)
         pad.append(w)
         obj.append(x)
-    sk = np.flatnonzero(np.isin(geom.sphere_shape, shapes))
     if len(sk):
         c = geom.sphere_centre[sk] @ R.T + t
         w = c - geom.sphere_radius[sk][:, None] * sq.normals(sq.radial_projection(c))
@@ -329,6 +326,20 @@ def _link_features(geom: Geometry, poses: np.ndarray, row: int, link: int, sq: A
         pad.append(w)
         obj.append(sq.radial_projection(w))
     return np.concatenate(vals), np.vstack(pad), np.vstack(obj)
+
+
+def _link_index(geom: Geometry, link: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indices of one link's points, faces and spheres (cached on the geometry)."""
+    cache = getattr(geom, "_link_features", None)
+    if cache is None:
+        cache = {}
+        object.__setattr__(geom, "_link_features", cache)
+    if link not in cache:
+        shapes = np.flatnonzero(geom.shape_link == link)
+        cache[link] = (np.flatnonzero(np.isin(geom.point_shape, shapes)),
+                       np.flatnonzero(np.isin(geom.face_shape, shapes)),
+                       np.flatnonzero(np.isin(geom.sphere_shape, shapes)))
+    return cache[link]
 
 
 PATCH_TOL = 5e-6  # m: features within this of the deepest one form the contact patch
@@ -373,6 +384,7 @@ class Segment:
     va: float  # value at a (> 0)
     vb: float  # value at b (≤ 0)
     touch: Touch | None = None  # the contact at b
+    pending: Callable[[], Touch] | None = None  # computes `touch` once the bracket is final
     hist: list[tuple[float, float]] = field(default_factory=list)
 
     def config(self, s: np.ndarray) -> np.ndarray:
@@ -444,7 +456,7 @@ def refine_segments(hand: Any, geom: Geometry, segs: list[Segment], sq: Any, q0:
     for it in range(max_iter):
         live = [g for g in segs if abs(g.vb) > tol and abs(g.b - g.a) > 1e-15]
         if not live:
-            return
+            break
         if it == 0:
             s = np.array([g.a + (g.b - g.a) * FIRST_SPLIT for g in live])
         else:
@@ -452,6 +464,9 @@ def refine_segments(hand: Any, geom: Geometry, segs: list[Segment], sq: Any, q0:
         vals, touch = evaluate_segments(hand, geom, live, s, sq, q0)
         for i, g in enumerate(live):
             _narrow(g, s[i], vals[i], functools.partial(touch, i))
+    for g in segs:  # the contact only where the bracket ended (a touch costs a patch evaluation)
+        if g.pending is not None:
+            g.touch, g.pending = g.pending(), None
 
 
 FIRST_SPLIT = np.linspace(0.0, 1.0, 12)[1:-1]
@@ -465,6 +480,6 @@ def _narrow(seg: Segment, xs: np.ndarray, vs: np.ndarray, touch: Callable[[int],
     pos = V > 0.0
     k = int(np.flatnonzero(pos[:-1] != pos[1:])[0])
     if k + 1 <= len(xs):  # b moved onto a probe
-        seg.touch = touch(int(order[k]))
+        seg.pending = functools.partial(touch, int(order[k]))
     seg.a, seg.b, seg.va, seg.vb = float(X[k]), float(X[k + 1]), float(V[k]), float(V[k + 1])
     seg.hist += [(float(x), float(v)) for x, v in zip(xs, vs, strict=True) if np.isfinite(v)]
