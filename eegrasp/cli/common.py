@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 
 from eegrasp.errors import InputError
+
+if TYPE_CHECKING:
+    from eegrasp.hand.model import Hand
+    from eegrasp.planner.pipeline import PrimitiveColumn
+
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
@@ -43,7 +48,7 @@ TrustXacroOpt = Annotated[
 ]
 
 
-def hand_columns(hand: Any, primitives: Path | None) -> Any:
+def hand_columns(hand: Hand, primitives: Path | None) -> tuple[PrimitiveColumn, ...]:
     """The primitive columns of `plan` and `search`: read from --primitives, else extracted from the hand
     (cached by the hand's content: eegrasp/primitives/cache.py)."""
     from eegrasp.planner.pipeline import primitive_columns
