@@ -11,6 +11,7 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
+from eegrasp.cli.plan import ClearanceOpt, ContactPointOpt
 from eegrasp.cli.show import check_output, draw_search
 from eegrasp.errors import InputError
 
@@ -98,6 +99,8 @@ def search(
     cone_edges: Annotated[int, Opt(help="Edges of the friction pyramid.")] = 8,
     contact_method: Annotated[str, Opt(help="Contact selection: exact | milp.")] = "exact",
     contact_model: Annotated[str, Opt(help="Contact model: point | soft.")] = "point",
+    contact_point: ContactPointOpt = "pad",
+    clearance: ClearanceOpt = 0.5,
     torsion_friction: Annotated[float | None, Opt(help="Soft-finger γ in m (default: the profile's).")] = None,
     primitives: Annotated[Path | None, Opt(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")
                           ] = None,
@@ -115,6 +118,7 @@ def search(
                perturbations=perturbations, workers=workers, validate=validate, summary=summary,
                plan_opts={"samples": samples, "gap": gap * 1e-3, "cone_edges": cone_edges, "seed": seed,
                           "contact_method": contact_method, "contact_model": contact_model,
+                          "contact_point": contact_point, "clearance": clearance * 1e-3,
                           "torsion_friction": torsion_friction, "require_force_closure": False},
                primitives=primitives, output=output, srdf=srdf, packages=parse_packages(package),
                trust_xacro=trust_xacro, show=show)

@@ -92,7 +92,7 @@ def _closing_collision(cache: HandCache, shape: Superquadric, R: np.ndarray, p: 
     return hit
 
 
-PAD_STEP = 6  # pad model: every 6th sweep sample of a finger's solids is screened
+PAD_STEP = 12  # pad model: every 12th sweep sample of a finger's solids is screened (every 2nd solid sample)
 PAD_MARGIN = 0.002  # m: a solid sample this close counts as touching (the samples are sparse)
 
 
@@ -105,7 +105,7 @@ def _solid_reach(cache: HandCache, shape: Superquadric, R: np.ndarray, p: np.nda
         if pts.shape[1] == 0 or len(rows) == 0 or not cache.single[f]:
             continue
         ks = np.unique(np.r_[np.arange(0, pts.shape[0], PAD_STEP), pts.shape[0] - 1])
-        sub = pts[ks].reshape(-1, 3)  # (K·L, 3)
+        sub = pts[ks][:, ::2].reshape(-1, 3)  # (K·L/2, 3)
         d = shape.radial_distance(_object_frame(sub, R[rows], p[rows]).reshape(-1, 3))
         dmin = d.reshape(len(rows), len(ks), -1).min(axis=2)  # (r, K)
         touch = dmin <= PAD_MARGIN
