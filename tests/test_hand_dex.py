@@ -21,6 +21,9 @@ BH8_COUPLINGS = """  couplings:   # the BH8's real transmission: one spread moto
     finger_3_dist_joint: {joint: finger_3_med_joint, multiplier: 0.3217}
 """
 
+# the consistent-spread planning of coupled fingers (eegrasp/planner/shared.py) is the planning-frame model's
+FRAME = ("--contact-point", "frame")
+
 
 def _extract(hand: Path | str, tmp_path: Path) -> list[tuple[str, list[str]]]:
     out = tmp_path / "prims.json"
@@ -41,13 +44,8 @@ def test_allegro_extract(tmp_path: Path) -> None:
         assert tuple(sorted(("link_15.0_tip", other))) in pinches
 
 
-def test_barrett_extract_and_the_spread_coupling(tmp_path: Path) -> None:
-    """As shipped (no couplings in the URDF) every joint is its own motor: no primitive moves two tips.
-    With the BH8's couplings declared in the `eegrasp init` profile, the spread moves fingers 1 and 2."""
-    dex_or_skip()
-    plain = _extract(BARRETT, tmp_path)
-    assert {t for t, _ in plain} >= {"trig", "pinchTight"}
-    assert not any(t.startswith("singleJointMultipleTips") for t, _ in plain)
+def _bh8_profile(tmp_path: Path) -> Path:
+    """The `eegrasp init` profile of the dex Barrett with the BH8's couplings declared (4 motors)."""
     prof = tmp_path / "bh8.yaml"
     r = run_cli("init", str(BARRETT), "-o", str(prof))
     assert r.returncode == 0, r.stderr
@@ -56,8 +54,77 @@ def test_barrett_extract_and_the_spread_coupling(tmp_path: Path) -> None:
                                                         "finger_2_dist_joint", "finger_3_dist_joint"))]
     text = "\n".join(lines).replace("  # couplings: {JOINT", BH8_COUPLINGS + "  # couplings: {JOINT") + "\n"
     prof.write_text(text)
-    coupled = _extract(prof, tmp_path)
+    return prof
+
+
+def _ball_at(tmp_path: Path, z: float) -> Path:
+    """objects/sphere_barrett.yaml (the 7 cm, 150 g ball) with its centre moved to height z (m)."""
+    src = (OBJECTS / "sphere_barrett.yaml").read_text()
+    assert "position: [0.0, 0.0, 0.12]" in src
+    out = tmp_path / f"ball_{z:g}.yaml"
+    out.write_text(src.replace("position: [0.0, 0.0, 0.12]", f"position: [0.0, 0.0, {z}]"))
+    return out
+
+
+def test_barrett_extract_and_the_spread_coupling(tmp_path: Path) -> None:
+    """As shipped (no couplings in the URDF) every joint is its own motor: no primitive moves two tips.
+    With the BH8's couplings declared in the `eegrasp init` profile, the spread moves fingers 1 and 2."""
+    dex_or_skip()
+    plain = _extract(BARRETT, tmp_path)
+    assert {t for t, _ in plain} >= {"trig", "pinchTight"}
+    assert not any(t.startswith("singleJointMultipleTips") for t, _ in plain)
+    coupled = _extract(_bh8_profile(tmp_path), tmp_path)
     assert ("singleJointMultipleTips_2", ["finger_1", "finger_2"]) in coupled
+
+
+def test_coupled_bh8_contacts_share_one_spread_and_hold(tmp_path: Path) -> None:
+    """The spread motor turns fingers 1 and 2: the planned contacts must be reached by ONE motor vector.
+
+    Planning each finger on its own used to pair finger 1 at spread -0.48 rad with finger 2 at -2.75 rad
+    (ε 0.05 at z = 13 cm) and then drop finger 2 from the pre-grasp: nothing touched the ball in MuJoCo.
+    At z = 18 cm the three tips close around it (ε ≈ 0.25) and MuJoCo holds it."""
+    dex_or_skip()
+    prof = _bh8_profile(tmp_path)
+    plan = tmp_path / "plan.json"
+    r = run_cli("plan", str(prof), str(_ball_at(tmp_path, 0.18)), "-o", str(plan), *FRAME, cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(plan.read_text())
+    assert doc["status"] == "ok" and doc["force_closure"]["holds"] and doc["force_closure"]["margin"] > 0.1
+    assert not any("shares an actuator" in w for w in doc["warnings"])
+    pre = doc["motors"]["pregrasp"]
+    at = {c["finger"]: c["motors_at_contact"] for c in doc["contacts"]}
+    assert sorted(at) == ["finger_1", "finger_2", "finger_3"]
+    assert at["finger_1"][0] == at["finger_2"][0] == pre[0] != 0.0  # one spread value for both fingers
+    assert at["finger_1"][2] == pre[2] and at["finger_2"][3] == pre[3] and at["finger_3"][1] == pre[1]
+    assert at["finger_1"][2] == pytest.approx(at["finger_2"][3], abs=1e-2)  # mirror-symmetric ball
+    r = run_cli("simulate", str(plan), "--json-only", cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["held_under_gravity"] and rep["held"]
+    assert rep["contacts"]["simulated_fingers"] == ["finger_1", "finger_2", "finger_3"]
+
+
+def test_coupled_bh8_search_finds_force_closure(tmp_path: Path) -> None:
+    """`eegrasp search` on the coupled BH8 around the fingertip grasp: every planned pose is consistent.
+    At z = 13 cm a consistent fingertip grasp needs μ ≥ 1.65 (the tips meet the ball above its equator)."""
+    dex_or_skip()
+    prof = _bh8_profile(tmp_path)
+    r = run_cli("plan", str(prof), str(_ball_at(tmp_path, 0.13)), *FRAME, cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["status"] == "no_grasp" and "would need friction μ ≥ 1.6" in r.stderr
+    out = tmp_path / "found.jsonl"
+    summary = tmp_path / "summary.json"
+    r = run_cli("search", str(prof), str(_ball_at(tmp_path, 0.18)), "--budget", "4",
+                "--near", "10,10", "--perturbations", "1", *FRAME, "--top", "2", "-o", str(out),
+                "--summary", str(summary), cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(summary.read_text())
+    assert s["grasps_found"] >= 2 and s["rejected"]["no_admissible_forces"] <= 2
+    for line in out.read_text().splitlines():
+        doc = json.loads(line)
+        assert doc["force_closure"]["holds"]
+        spread = {c["motors_at_contact"][0] for c in doc["contacts"] if c["finger"] != "finger_3"}
+        assert spread == {doc["motors"]["pregrasp"][0]}
 
 
 # Barrett with the pad model (the default): its links' solids first touch the sphere at points whose

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Literal, Protocol, get_args
 
 import numpy as np
 
-from eegrasp.constants import RESIDUAL_TOL, SAME_VALUE_TOL
+from eegrasp.constants import RESIDUAL_TOL
 from eegrasp.errors import InputError
 from eegrasp.planner.clearance import CLEARANCE, clearance_reason, penetrations
 from eegrasp.planner.closure import metric
@@ -35,6 +35,7 @@ from eegrasp.planner.regions import (
     validity_reason,
 )
 from eegrasp.planner.select import select_contacts
+from eegrasp.planner.shared import candidate_values, consistent_regions, coupled_group
 from eegrasp.planner.workspace import fingertip_workspaces, open_configuration
 
 if TYPE_CHECKING:
@@ -325,7 +326,27 @@ def _surface(hand: Hand, sq: Superquadric, s: PlanSettings) -> tuple[float, _Sur
 
 
 def _choose(hand: Hand, sq: Superquadric, s: PlanSettings, regions: tuple[Region, ...]) -> _Chosen:
-    """One point per non-empty region, maximising the Ferrari–Canny margin (eq. 14)."""
+    """One point per non-empty region, maximising the Ferrari–Canny margin (eq. 14). Fingers sharing
+    an actuator (eegrasp.planner.shared) are re-planned at each candidate value of it, so the chosen
+    points are reachable by one motor vector; the best candidate is kept."""
+    group = None if s.pad else coupled_group(hand)  # the pad model keeps its sampled regions
+    if group is None:
+        return _choose_in(hand, sq, s, regions)
+    names = {f.name for f in group.fingers}
+    best: _Chosen | None = None
+    for cand in consistent_regions(hand, group, candidate_values(hand, group.shared), sq.radial_distance, s.gap):
+        by_name = {r.finger: r for r in cand}
+        trial = tuple(by_name[r.finger] if r.finger in names else r for r in regions)
+        if validity_reason(trial, hand.opposing_finger) is not None:  # type: ignore[arg-type]  # check_hand
+            continue
+        c = _choose_in(hand, sq, s, trial)
+        if best is None or (c.holds, c.margin, len(c.fingers)) > (best.holds, best.margin, len(best.fingers)):
+            best = c
+    return best if best is not None else _choose_in(hand, sq, s, regions)
+
+
+def _choose_in(hand: Hand, sq: Superquadric, s: PlanSettings, regions: tuple[Region, ...]) -> _Chosen:
+    """One point per non-empty region of `regions`, maximising the Ferrari–Canny margin (eq. 14)."""
     fingers = {f.name: f for f in hand.fingers}
     chosen = [r for r in regions if not r.empty]
     cf = tuple(fingers[r.finger] for r in chosen)
@@ -354,13 +375,14 @@ def _pregrasp(hand: Hand, sq: Superquadric, s: PlanSettings, q_open: np.ndarray,
     warnings: list[str] = []
     q_pre = q_open.copy()
     span = np.asarray(hand.actuator_upper, float) - np.asarray(hand.actuator_lower, float)
+    assigned = np.zeros(len(q_pre), dtype=bool)  # actuators an earlier contact finger has set
     for f, q in zip(c.fingers, c.q_at, strict=True):
-        ids = list(f.actuator_ids)
-        moved = np.any(np.abs(q_pre[ids] - q_open[ids]) > SAME_VALUE_TOL)
-        if moved and np.any(np.abs(q_pre[ids] - q[ids]) > 1e-6 * span[ids]):
+        ids = np.asarray(f.actuator_ids, dtype=int)
+        if np.any(assigned[ids] & (np.abs(q_pre[ids] - q[ids]) > 1e-6 * span[ids])):
             warnings.append(f"{f.name} shares an actuator with another contact finger: its first value is kept")
             continue
         q_pre[ids] = q[ids]
+        assigned[ids] = True
     if not c.holds:
         warnings.append("not in force closure: nearest combination kept"
                         + (" (two point contacts cannot resist torque about the line through them)"
