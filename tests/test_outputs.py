@@ -125,3 +125,12 @@ def test_plan_output_keeps_mode_through_cli(tmp_path: Path) -> None:
                 "--samples", "20", timeout=120)
     assert r.returncode in (0,), r.stderr
     assert stat.S_IMODE(out.stat().st_mode) == 0o604 and out.read_text() != "{}"
+
+
+def test_show_and_init_refuse_an_output_that_names_a_folder(tmp_path) -> None:
+    """`-o out/` (trailing slash) names a folder: one line, exit 2, nothing created (show and init alike)."""
+    for args in (("show", str(PROFILES / "two_finger.yaml")), ("init", str(PROFILES / "two_finger.yaml"))):
+        r = run_cli(*args, "-o", str(tmp_path / "out") + "/")
+        assert r.returncode == 2 and r.stdout == "", r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and "names a folder" in r.stderr
+        assert not (tmp_path / "out").exists()

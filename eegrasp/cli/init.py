@@ -16,7 +16,7 @@ from eegrasp.errors import InputError
 @app.command()
 def init(
     hand_file: Annotated[Path, typer.Argument(metavar="HAND", help="Hand file: URDF (+SRDF), xacro or MJCF (.xml).")],
-    output: Annotated[Path | None, typer.Option("--output", "-o", help="Write the profile here (default: stdout).")]
+    output_raw: Annotated[str | None, typer.Option("--output", "-o", help="Write the profile here (default: stdout).")]
     = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing output file.")] = False,
     srdf: SrdfOpt = None,
@@ -28,12 +28,13 @@ def init(
     from eegrasp.hand.loader import file_kind, load_hand_detail
     from eegrasp.jsonio import write_atomic
 
-    if output is not None:
+    output = None if output_raw is None else Path(output_raw)
+    if output is not None and output_raw is not None:
         if output.exists() and not force:
             raise InputError.at(output, None, "already exists", "pass --force to overwrite it, or pick another -o")
         from eegrasp.outputs import check_output
 
-        check_output(output, "-o")  # the shared rules: folder exists and is writable, not a directory, …
+        check_output(output_raw, "-o")  # the raw text: `-o out/` names a folder, not a file
     kind = file_kind(hand_file)
     if kind == "yaml":
         raise InputError.at(hand_file, None, "is already a profile", "give the URDF, xacro or MJCF file it came from")

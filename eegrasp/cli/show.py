@@ -68,7 +68,7 @@ def draw_search(text: str, hand: object, profile: Path, output: Path) -> None:
 def show(
     input_path: Annotated[Path, typer.Argument(metavar="INPUT", help="A hand (profile, URDF, xacro, MJCF), a plan, "
                                                "a search result (JSON Lines) or a simulation report.")],
-    output: Annotated[Path, typer.Option("--output", "-o", help="OUT.html (interactive page) or OUT.png (picture).")],
+    output: Annotated[str, typer.Option("--output", "-o", help="OUT.html (interactive page) or OUT.png (picture).")],
     view: ViewOpt = "iso",
     size: SizeOpt = "1200x800",
     posture: Annotated[str | None, typer.Option(
@@ -87,4 +87,8 @@ def show(
     trust_xacro: TrustXacroOpt = False,
 ) -> None:
     """Draw a hand, a plan, a search result or a simulation report: an HTML page or a PNG picture."""
-    write_show(input_path, output, view, size, posture, hide, text, strict, hand, plan, package, srdf, trust_xacro)
+    from eegrasp.outputs import check_output as check_output_path
+
+    check_output_path(output, "-o")  # the raw text: `-o out/` names a folder (a Path would drop the slash)
+    write_show(input_path, Path(output), view, size, posture, hide, text, strict, hand, plan, package, srdf,
+               trust_xacro)
