@@ -122,6 +122,8 @@ def test_an_unwritable_output_is_refused_before_any_work(tmp_path) -> None:
     r = build(blocker / "ds", objects(tmp_path))
     assert r.returncode == 2 and r.stdout == "" and len(r.stderr.strip().splitlines()) == 1
     assert "cannot write" in r.stderr
+    r = run_cli("dataset", "--hands", "/dev/zero", "--objects", str(OBJECTS / "box.yaml"), "-o", str(tmp_path / "d"))
+    assert r.returncode == 2 and "not a regular file" in r.stderr and not (tmp_path / "d").exists()
     r = run_cli("dataset", "--hands", GRIPPER, "--objects", str(OBJECTS / "box.yaml"), "-o", str(tmp_path / "d"),
                 "--engine", "spark")
     assert r.returncode == 2 and "--engine" in r.stderr and not (tmp_path / "d").exists()

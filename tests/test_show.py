@@ -4,6 +4,7 @@ readers take, plans, search results, simulation reports, and bad input (one line
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -271,3 +272,13 @@ def test_search_show_option_and_gallery_picture(plans: dict[str, Path], tmp_path
         u, v = project(c, np.array(json.loads(plans["ok"].read_text())["object"]["position"]))[0].astype(int)
         assert hue_mask(img[v - 5:v + 6, u - 5:u + 6], "object").mean() > 0.5
     assert not hue_mask(img[300:, 400:], "object").any()
+
+
+def test_a_device_or_fifo_input_is_refused_not_read(tmp_path: Path) -> None:
+    """/dev/zero never ends and a FIFO blocks: refused before any read, one line, exit 2."""
+    fifo = tmp_path / "plan.json"
+    os.mkfifo(fifo)
+    for src in ("/dev/zero", str(fifo)):
+        r = show(src, "-o", str(tmp_path / "out.html"))
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "not a regular file" in r.stderr
+        assert not (tmp_path / "out.html").exists()

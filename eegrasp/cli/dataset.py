@@ -69,14 +69,19 @@ def _object_files(values: list[Path]) -> tuple[str, ...]:
 
 
 def _check_outdir(outdir: Path) -> None:
-    """OUTDIR must be a writable folder (created if missing) before any work."""
+    """OUTDIR must be a writable folder, or creatable in one, before any work (nothing is created here:
+    the first manifest write makes it)."""
     from eegrasp.jsonio import probe_writable
 
     if outdir.exists() and not outdir.is_dir():
         raise InputError.at(outdir, None, "exists and is not a folder", "give a folder for the dataset")
+    existing = outdir
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
     try:
-        outdir.mkdir(parents=True, exist_ok=True)
-        probe_writable(outdir)
+        if not existing.is_dir():
+            raise NotADirectoryError(f"{existing} is not a folder")
+        probe_writable(existing)
     except OSError as exc:
         raise InputError.at(outdir, None, f"cannot write here ({exc.strerror or exc})",
                             "pick a writable output folder") from None

@@ -97,18 +97,11 @@ def _check_drawable(src: object, plan: Plan) -> None:
 
 
 def read_bytes(path: Path) -> bytes:
-    """An input file's bytes, bounded in size, or one exit-2 line."""
-    try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise InputError.at(path, None, f"{size} bytes is larger than the {MAX_BYTES} bytes allowed", FIX)
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise InputError.at(path, None, "file not found", "check the path") from None
-    except IsADirectoryError:
-        raise InputError.at(path, None, "is a folder", "give a hand, plan, search result or report file") from None
-    except OSError as exc:
-        raise InputError.at(path, None, f"cannot read: {exc.strerror}", "check the path and permissions") from None
+    """An input file's bytes: a regular file (no FIFO or device: they block or never end), bounded in
+    size, or one exit-2 line (the shared bounded reader)."""
+    from eegrasp.textfile import read_bytes as read_bounded
+
+    return read_bounded(path, "input file", MAX_BYTES)
 
 
 def detect_kind(path: Path, data: bytes) -> Kind:
