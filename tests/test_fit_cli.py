@@ -105,6 +105,8 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[Path, dict, str]]:
     cases: dict[str, tuple[Path, dict, str]] = {}
     np.save(tmp / "few.npy", PTS[:12])
     cases["few"] = (tmp / "few.npy", {}, "at least 20")
+    os.mkfifo(tmp / "fifo.ply")  # a FIFO would block the read
+    cases["fifo"] = (tmp / "fifo.ply", {}, "not a regular file")
     bad = PTS.copy()
     bad[5, 1] = np.nan
     np.save(tmp / "nan.npy", bad)

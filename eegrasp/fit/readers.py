@@ -57,6 +57,8 @@ def _read_bounded(path: Path) -> bytes:
         raise InputError.at(path, None, "file not found", "check the path")
     if path.is_dir():
         raise InputError.at(path, None, "is a directory, not a file", "give the cloud or mesh file")
+    if not path.is_file():  # a FIFO blocks, a device never ends
+        raise InputError.at(path, None, "is not a regular file (a FIFO, device or socket)", "give a cloud or mesh file")
     try:
         size = path.stat().st_size
         if size > MAX_BYTES:
