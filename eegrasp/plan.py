@@ -468,6 +468,9 @@ def read_plan_source(source: str | Path, max_bytes: int = MAX_PLAN_BYTES) -> tup
         name = str(p)
         if p.is_dir():
             raise InputError.at(p, None, "is a folder, not a plan file", "give the plan's JSON file")
+        if p.exists() and not p.is_file():  # a FIFO blocks, a device never ends
+            raise InputError.at(p, None, "is not a regular file (a FIFO, device or socket)",
+                                "give the plan's JSON file, or pipe it in as - (stdin)")
         try:
             with open(p, "rb") as fh:
                 data = fh.read(max_bytes + 1)

@@ -102,6 +102,16 @@ def test_fifo_refused(tmp_path: Path, capsys, what: str) -> None:
     assert_one_line_error(code, out, err, "FIFO", "regular file")
 
 
+@pytest.mark.parametrize("cmd", [["simulate"], ["send", "--port", "/dev/null"], ["emulate", "--contact-plan"]])
+def test_plan_fifo_refused(tmp_path: Path, capsys, cmd: list[str]) -> None:
+    """A plan path that is a FIFO would block the read for ever (stdin is `-`)."""
+    fifo = tmp_path / "plan.json"
+    os.mkfifo(fifo)
+    args = [cmd[0], str(fifo), *cmd[1:]] if cmd[0] != "emulate" else [*cmd, str(fifo)]
+    code, out, err = check_main(args, capsys)
+    assert_one_line_error(code, out, err, "plan.json", "not a regular file")
+
+
 def test_device_refused(capsys) -> None:
     code, out, err = check_main(["check", "/dev/zero"], capsys)
     assert_one_line_error(code, out, err, "/dev/zero", "not a regular file")
