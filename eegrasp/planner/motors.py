@@ -61,21 +61,8 @@ def contact_jacobians(hand: Hand, poses: np.ndarray, fingers: list[Finger]) -> t
     """Planning points (n, 3) and geometric Jacobians J (n, 3, nj) of several fingers from ONE set of
     link poses (n_links, 4, 4): column j is z_j × (p − o_j) for a revolute joint, z_j for a prismatic
     one (z_j, o_j: the joint's axis and origin in the child link's frame), zero off the finger's path."""
-    nj = len(hand.joints)
-    pts = np.empty((len(fingers), 3))
-    J = np.zeros((len(fingers), 3, nj))
-    for k, f in enumerate(fingers):
-        T = poses[hand.link_index[f.contact_link]]
-        p = T[:3, :3] @ np.asarray(f.contact_offset, dtype=float) + T[:3, 3]
-        pts[k] = p
-        for i in hand.path_joints(f.contact_link):
-            jt = hand.joints[i]
-            if jt.type == "fixed":
-                continue
-            Tc = poses[hand.link_index[jt.child]]
-            z = Tc[:3, :3] @ np.asarray(jt.axis, dtype=float)
-            J[k, :, i] = z if jt.type == "prismatic" else np.cross(z, p - Tc[:3, 3])
-    return pts, J
+    offsets = np.array([np.asarray(f.contact_offset, dtype=float) for f in fingers]).reshape(len(fingers), 3)
+    return point_jacobians(hand, poses, [f.contact_link for f in fingers], offsets)
 
 
 def point_jacobians(hand: Hand, poses: np.ndarray, links: list[str], local_points: np.ndarray) -> tuple[
