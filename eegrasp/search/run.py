@@ -146,6 +146,7 @@ class _Run:
         self.last_outcome: dict[int, str] = {}  # approach → outcome of its latest (shallowest so far) plan
         self.tried = 0
         self.planned = 0
+        self.perturbed = 0  # grasps re-planned under pose perturbations
         self.found: dict[int, tuple[PlanResult, np.ndarray, np.ndarray, int, float]] = {}
         self.first_fc: float | None = None
 
@@ -244,28 +245,43 @@ def _plan_deferred(run: _Run, pool: Pool, deferred: list[Candidates]) -> None:
 
 
 def _rank(run: _Run, ctx: Context, pool: Pool) -> list[Grasp]:
-    """Nominal order by ε, robust re-planning of the best few, the final robust order."""
+    """Nominal order by ε, the disturbance figure of the best few, robust re-planning of those that can
+    still reach the top, the final robust order."""
     s = run.s
     t = time.perf_counter()
     nominal = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
     best = nominal[: s.top + s.top // 2 + 2] if s.top > 0 else []
-    jobs = [(s.seed, s.perturbations, s.pose_noise, np.array(best[k:k + 2]),
-             np.array([run.found[i][1] for i in best[k:k + 2]]), np.array([run.found[i][2] for i in best[k:k + 2]]))
-            for k in range(0, len(best), 2)]
-    robust = {i: r for batch in pool.map(robust_many, jobs) for i, r in batch}
     solver = ctx.planner.solver()
+    disturbance: dict[int, float] = {}
     for i in best:
         res, R, p = run.found[i][:3]
-        sq = Superquadric(ctx.shape.a, ctx.shape.eps, p, R, ctx.name)
-        robust[i] = dataclasses.replace(robust[i], disturbance=disturbance_resisted(ctx.hand, res, sq, solver))
-    order = sorted(best, key=lambda i: (-robust[i].disturbance, -robust[i].fc_probability, -robust[i].epsilon_q25,
-                                        -run.found[i][0].margin, i))
+        disturbance[i] = disturbance_resisted(ctx.hand, res, Superquadric(ctx.shape.a, ctx.shape.eps, p, R, ctx.name),
+                                              solver)
+    contenders = _contenders(best, disturbance, s.top)
+    run.perturbed = len(contenders)
+    jobs = [(s.seed, s.perturbations, s.pose_noise, np.array(contenders[k:k + 2]),
+             np.array([run.found[i][1] for i in contenders[k:k + 2]]),
+             np.array([run.found[i][2] for i in contenders[k:k + 2]]))
+            for k in range(0, len(contenders), 2)]
+    robust = {i: dataclasses.replace(r, disturbance=disturbance[i])
+              for batch in pool.map(robust_many, jobs) for i, r in batch}
+    order = sorted(contenders, key=lambda i: (-robust[i].disturbance, -robust[i].fc_probability,
+                                              -robust[i].epsilon_q25, -run.found[i][0].margin, i))
     run.lap("robust", t)
     out = []
     for i in order[: s.top]:
         res, R, p, app, depth = run.found[i]
         out.append(Grasp(i, app, depth, R, p, ctx.wrench(R), res, robust[i]))
     return out
+
+
+def _contenders(best: list[int], disturbance: dict[int, float], top: int) -> list[int]:
+    """The grasps of `best` (in order) that can still rank in the top `top`: the disturbance figure is
+    the first key of the robust order, so a grasp with `top` others strictly above it cannot; it is not
+    re-planned under perturbations (exact: the printed grasps are the same)."""
+    values = sorted(disturbance.values(), reverse=True)
+    cut = values[top - 1] if 0 < top <= len(values) else -math.inf
+    return [i for i in best if disturbance[i] >= cut]
 
 
 def search(hand: Hand, columns: tuple[PrimitiveColumn, ...], sq: Superquadric, wrench: np.ndarray,
@@ -319,7 +335,8 @@ def _summary(run: _Run, grasps: list[Grasp]) -> JsonObject:
         "returned": len(grasps),
         "robust": {"metric": ROBUST_METRIC, "perturbations": s.perturbations,
                    "pose_noise": {"mm": s.pose_noise[0] * 1e3, "deg": math.degrees(s.pose_noise[1])},
-                   "evaluated": min(len(run.found), s.top + s.top // 2 + 2) if s.top > 0 else 0},
+                   "evaluated": min(len(run.found), s.top + s.top // 2 + 2) if s.top > 0 else 0,
+                   "perturbed": run.perturbed},
         "time_s": {**{k: round(v, 4) for k, v in run.times.items()}, "total": round(total, 4)},
         "rates": {
             "screened_per_s": round(run.tried / run.times["screen"], 1) if run.times["screen"] > 0 else None,
