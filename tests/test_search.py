@@ -231,6 +231,30 @@ def test_first_block_pieces_and_deferral_plan_the_same_set(heri, monkeypatch):
     assert pieced.summary["grasps_found"] > 0
 
 
+def test_contenders_are_the_grasps_not_outranked_by_top_others_on_pushes():
+    from eegrasp.search.run import _contenders
+
+    d = {1: 1.0, 2: 0.5, 3: 1.0, 4: 0.9, 5: 0.9}
+    assert _contenders([1, 2, 3, 4, 5], d, 2) == [1, 3]  # 2 grasps at 1.0: the rest are outranked
+    assert _contenders([1, 2, 3, 4, 5], d, 3) == [1, 3, 4, 5]  # the tie at the cut stays
+    assert _contenders([1, 2, 3, 4, 5], d, 1) == [1, 3]
+    assert _contenders([1, 2, 3, 4, 5], d, 9) == [1, 2, 3, 4, 5]  # fewer grasps than the top
+
+
+def test_skipping_outranked_grasps_prints_the_same_grasps(heri, monkeypatch):
+    """Object 01 (5 of its best 17 resist fewer pushes than 10 others): re-planning every one of the best
+    under perturbations prints the same grasps with the same figures."""
+    import eegrasp.search.run as run_mod
+
+    spec = load_object(OBJECTS / "object01.yaml")
+    s = SearchSettings(budget=2000, top=10, perturbations=2)
+    pruned = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(), s)
+    monkeypatch.setattr(run_mod, "_contenders", lambda best, disturbance, top: list(best))
+    full = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(), s)
+    assert pruned.summary["robust"]["perturbed"] < full.summary["robust"]["perturbed"] == 17
+    assert [(g.candidate, g.robust) for g in pruned.grasps] == [(g.candidate, g.robust) for g in full.grasps]
+
+
 def test_best_robust_quality_at_least_the_paper_pose(heri):
     """Objects 01, 02: the search's best robust figures ≥ the paper pose's under the same perturbations."""
     cols = heri_columns(heri)
