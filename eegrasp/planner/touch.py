@@ -422,8 +422,7 @@ def pose_geometry(geom: Geometry, poses: np.ndarray) -> Posed:
         li = geom.shape_link[shape_of[k]]
         return k, R[rows, li], t[rows, li]
 
-    k, Rp, tp = pairs(geom.point_shape)
-    pts = (np.einsum("mij,mj->mi", Rp, geom.points[k]) + tp).reshape(N, -1, 3)
+    pts = _place_by_link(R, t, geom.shape_link[geom.point_shape], geom.points)
     k, Rf, tf = pairs(geom.face_shape)
     fc, fm, fa = _face_frames(geom, Rf, tf, k)
     k, Rs, ts = pairs(geom.sphere_shape)
@@ -431,6 +430,22 @@ def pose_geometry(geom: Geometry, poses: np.ndarray) -> Posed:
     F = len(geom.face_shape)
     ext = _box_extent(np.concatenate([box_axes, -box_axes], axis=2), box_axes, geom.box_half)
     return Posed(pts, fc.reshape(N, F, 3), fm.reshape(N, F, 3), fa.reshape(N, F, 2, 3), sc, box_c, box_axes, ext)
+
+
+def _apply(R: np.ndarray, p: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """R p + t for rotations R (..., 3, 3), points p (..., 3), shifts t (..., 3) (broadcast), as explicit
+    products and sums: the same bits for a point whether it is placed in a table or alone."""
+    return R[..., 0] * p[..., None, 0] + R[..., 1] * p[..., None, 1] + R[..., 2] * p[..., None, 2] + t
+
+
+def _place_by_link(R: np.ndarray, t: np.ndarray, link_of: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """(N, M, 3) palm positions of features `local` (M, 3) owned by links `link_of` (M,), at link poses
+    R (N, L, 3, 3), t (N, L, 3): one broadcast per link (no (N·M, 3, 3) gather)."""
+    out = np.empty((R.shape[0], len(link_of), 3))
+    for link in np.unique(link_of):
+        sel = np.flatnonzero(link_of == link)
+        out[:, sel] = _apply(R[:, link, None], local[sel][None], t[:, link, None])
+    return out
 
 
 def _box_extent(dirs: np.ndarray, axes: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -540,7 +555,7 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
     if len(rows):
         if posed is None:
             li = geom.shape_link[geom.point_shape[pk]]
-            w = np.einsum("mij,mj->mi", R[rows, li], geom.points[pk]) + t[rows, li]
+            w = _apply(R[rows, li], geom.points[pk], t[rows, li])
         else:
             w = posed.points[posed.map(rows), pk]
         take(rows, geom.point_shape[pk], sq.radial_distance(w), w, None, 0)
