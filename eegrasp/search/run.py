@@ -51,7 +51,7 @@ ROBUST_METRIC = ("robust: first the fraction of 14 push directions (palm axes, c
                  "N(0, sigma_deg) about a uniform axis through its centre) that still give a force-closure "
                  "grasp without collision, then the 25th percentile of epsilon over them (0 where none); "
                  "ties: nominal epsilon, then candidate number")
-PLAN_BATCH = 4  # survivors per pool job (a grasp is recorded when its job returns)
+PLAN_BATCH = 4  # survivors per worker job (a grasp is recorded when its job returns)
 MAX_TIME_CANDIDATES = 10_000_000  # --time: the candidate list is this long, searched until the time is up
 
 
@@ -159,7 +159,7 @@ class _Run:
         return self.s.time_limit is not None and time.perf_counter() - self.t0 >= self.s.time_limit
 
 
-FIRST_PIECES = (2, 8, 24)  # approaches in the first block's leading pieces (the first grasp comes sooner)
+FIRST_PIECES = (2, 4, 8, 16)  # approaches in the first block's leading pieces (the first grasp comes sooner)
 
 
 def _pieces(cand: Candidates, first: bool) -> list[Candidates]:
@@ -218,8 +218,9 @@ def _plan_by_rank(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) -
 
 def _plan_chosen(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) -> None:
     """Plan the candidates at positions `chosen` (in that order, in the pool) and record every outcome."""
-    jobs = [(cand.index[chosen[k:k + PLAN_BATCH]], cand.rotation[chosen[k:k + PLAN_BATCH]],
-             cand.position[chosen[k:k + PLAN_BATCH]]) for k in range(0, len(chosen), PLAN_BATCH)]
+    n = PLAN_BATCH if pool.workers > 1 else 1  # in process a grasp is recorded as soon as it is planned
+    jobs = [(cand.index[chosen[k:k + n]], cand.rotation[chosen[k:k + n]], cand.position[chosen[k:k + n]])
+            for k in range(0, len(chosen), n)]
     where = {int(cand.index[j]): j for j in chosen}
     for batch in pool.map(plan_many, jobs):
         for i, cat, res in batch:
