@@ -141,9 +141,7 @@ class _Run:
         self.s = settings
         self.t0 = time.perf_counter()
         self.times = dict.fromkeys(("hand_cache", "candidates", "screen", "plan", "robust"), 0.0)
-        self.rejected = dict.fromkeys((*SCREEN_REASON_NAMES, *PLAN_REASONS, "shallower_standoff",
-                                       "standoff_after_no_forces"), 0)
-        self.last_outcome: dict[int, str] = {}  # approach → outcome of its latest (shallowest so far) plan
+        self.rejected = dict.fromkeys((*SCREEN_REASON_NAMES, *PLAN_REASONS, "shallower_standoff"), 0)
         self.tried = 0
         self.planned = 0
         self.perturbed = 0  # grasps re-planned under pose perturbations
@@ -196,24 +194,8 @@ def _screen_and_plan(run: _Run, ctx: Context, pool: Pool, cand: Candidates,
         later = standoff_rank(cand, chosen) > 0
         deferred.append(cand.take(chosen[later]))
         chosen = chosen[~later]
-    _plan_by_rank(run, pool, cand, chosen)
+    _plan_chosen(run, pool, cand, chosen)
     run.lap("plan", t)
-
-
-NO_FORCES = "no_admissible_forces"
-
-
-def _plan_by_rank(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) -> None:
-    """Plan `chosen` (in planning order) one stand-off rank at a time: an approach's next shallower
-    stand-off only when its deeper one did not end without admissible forces. Measured on HERI II
-    (objects 01, 03): after such a failure the shallower one failed the same way 51 of 57 and 38 of 43
-    times; it is not planned (`standoff_after_no_forces`)."""
-    rank = standoff_rank(cand, chosen)
-    for r in range(int(rank.max()) + 1 if len(rank) else 0):
-        group = chosen[rank == r]
-        keep = np.array([run.last_outcome.get(int(a)) != NO_FORCES for a in cand.approach[group]], dtype=bool)
-        run.rejected["standoff_after_no_forces"] += int(np.count_nonzero(~keep))
-        _plan_chosen(run, pool, cand, group[keep])
 
 
 def _plan_chosen(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) -> None:
@@ -225,7 +207,6 @@ def _plan_chosen(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) ->
     for batch in pool.map(plan_many, jobs):
         for i, cat, res in batch:
             run.planned += 1
-            run.last_outcome[int(cand.approach[where[i]])] = cat
             if cat != GRASP or res is None:  # plan_many keeps the result of grasps only
                 run.rejected[cat] += 1
                 continue
@@ -241,7 +222,7 @@ def _plan_deferred(run: _Run, pool: Pool, deferred: list[Candidates]) -> None:
     for cand in deferred:
         if run.out_of_time():
             break
-        _plan_by_rank(run, pool, cand, np.arange(len(cand)))
+        _plan_chosen(run, pool, cand, np.arange(len(cand)))
     run.lap("plan", t)
 
 
