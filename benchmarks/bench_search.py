@@ -121,12 +121,15 @@ def held_sweep(budget: int, top: int, extra: list[str]) -> None:
     """`eegrasp search HERI II OBJECT --validate [extra]` on every shipped object: the held fraction of the
     top K, which ranks dropped (with their push figure) and the CPU seconds of each search."""
     import json
+    import tempfile
 
     from eegrasp.cli.search import _closing_line
 
     total = held = 0
+    folder = Path(tempfile.mkdtemp(prefix="bench_search_"))  # two sweeps at once do not share files
+    print(f"documents and summaries in {folder}")
     for obj in sorted((REPO / "objects").glob("*.yaml")):
-        out, docs = Path("/tmp") / f"bench_search_{obj.stem}.json", Path("/tmp") / f"bench_search_{obj.stem}.jsonl"
+        out, docs = folder / f"{obj.stem}.json", folder / f"{obj.stem}.jsonl"
         env = dict(os.environ, PYTHONPATH=str(REPO))
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         w = time.perf_counter()
@@ -156,12 +159,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--budget", type=int, default=2000)
     ap.add_argument("--quick", action="store_true", help="skip the Planner loop and the CLI runs")
-    ap.add_argument("--held", action="store_true", help="only: the held fraction of the top 10 in MuJoCo")
+    ap.add_argument("--held", action="store_true", help="only: the held fraction of the top K in MuJoCo")
+    ap.add_argument("--top", type=int, default=10, help="--held: K, the grasps printed and validated per object")
     ap.add_argument("--search-args", default="", help="--held: extra `eegrasp search` options, e.g. "
                     "'--contact-point frame' or '--friction-safety 1'")
     a = ap.parse_args()
     if a.held:
-        held_sweep(a.budget, 10, a.search_args.split())
+        held_sweep(a.budget, a.top, a.search_args.split())
         return
     hand = load_hand(REPO / "profiles/heri_ii.yaml")
     cols = primitive_columns(cached_primitives(hand).available, hand.n_actuators)

@@ -84,8 +84,10 @@ def test_parallel_gripper_finds_the_antipodal_face_centre_grasp_first():
     eps = _soft_epsilon(obj_pts, -np.sign(obj_pts[:, axis])[:, None] * np.eye(3)[axis], mu=0.8, gamma=0.003,
                         rho=float(a.max()), m=8)
     assert best.result.margin == pytest.approx(eps, rel=1e-6)
-    # no other grasp found beats it
-    assert all(g.result.margin <= best.result.margin + 1e-12 for g in res.grasps)
+    # no other grasp printed beats it in the robust order (pushes resisted first, then ε: K = 0 here);
+    # with the 17-grasp pool it is the ±x pair (7 of 14 pushes), ahead of the ±z pairs' higher ε (6 of 14)
+    keys = [(g.robust.disturbance, g.result.margin) for g in res.grasps]
+    assert all(k[0] < keys[0][0] or (k[0] == keys[0][0] and k[1] <= keys[0][1] + 1e-12) for k in keys)
 
 
 def _jaw_columns(hand) -> tuple[PrimitiveColumn, ...]:
@@ -253,6 +255,22 @@ def test_skipping_outranked_grasps_prints_the_same_grasps(heri, monkeypatch):
     full = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(), s)
     assert pruned.summary["robust"]["perturbed"] < full.summary["robust"]["perturbed"] == 17
     assert [(g.candidate, g.robust) for g in pruned.grasps] == [(g.candidate, g.robust) for g in full.grasps]
+
+
+def test_a_smaller_top_prints_the_first_lines_of_the_default(heri):
+    """The robust stage ranks the same pool for every --top up to 10, so --top 3 gives the first three
+    grasps of --top 10 with the same figures (a pool cut to the printed count ranked fewer grasps and
+    printed, on object 03, a grasp that the default's ranking puts lower and that drops in MuJoCo)."""
+    from eegrasp.search.run import ranked_pool
+
+    assert [ranked_pool(t) for t in (1, 3, 10, 11, 20)] == [17, 17, 17, 18, 32]
+    spec = load_object(OBJECTS / "object03.yaml")
+    ten = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(),
+                 SearchSettings(budget=1200, top=10, perturbations=2))
+    three = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(),
+                   SearchSettings(budget=1200, top=3, perturbations=2))
+    assert len(ten.grasps) == 10 and ten.summary["robust"]["evaluated"] == three.summary["robust"]["evaluated"] == 17
+    assert [(g.candidate, g.robust) for g in three.grasps] == [(g.candidate, g.robust) for g in ten.grasps[:3]]
 
 
 def test_best_robust_quality_at_least_the_paper_pose(heri):

@@ -3,9 +3,10 @@
 The library entry point the CLI calls. Work proceeds in fixed blocks of candidates (the budget, or
 until the time limit): each block is generated, screened in numpy, and its survivors (per approach,
 the deepest stand-offs that pass) are planned, in a process pool when `workers > 1`. Force-closure
-grasps are ranked by their nominal ε; the best `top + top//2 + 2` are re-planned under K pose
-perturbations, their planned grips pushed (search/disturb.py), and the final order is robust: the
-fraction of pushes held, the probability of force closure, the 25th percentile of ε, the nominal ε,
+grasps are ranked by their nominal ε; the best `ranked_pool(top)` (17 for any `top` ≤ 10, so a
+smaller `top` prints a prefix of the default's grasps) are re-planned under K pose perturbations,
+their planned grips pushed (search/disturb.py), and the final order is robust: the fraction of
+pushes held, the probability of force closure, the 25th percentile of ε, the nominal ε,
 then the candidate number (deterministic ties).
 """
 
@@ -53,6 +54,15 @@ ROBUST_METRIC = ("robust: first the fraction of 14 push directions (palm axes, c
                  "ties: nominal epsilon, then candidate number")
 PLAN_BATCH = 4  # survivors per worker job (a grasp is recorded when its job returns)
 MAX_TIME_CANDIDATES = 10_000_000  # --time: the candidate list is this long, searched until the time is up
+POOL_TOP = 10  # the robust ranking weighs the pool of `--top 10` (the default) at least
+
+
+def ranked_pool(top: int) -> int:
+    """How many grasps (best nominal ε first) the robust stage ranks when `top` are printed: t + t//2 + 2
+    for t = max(top, POOL_TOP). The same pool for every top ≤ 10, so `--top 3` prints the first three
+    lines of `--top 10` (a pool cut to the printed count would rank a different, smaller set)."""
+    t = max(top, POOL_TOP)
+    return t + t // 2 + 2
 
 
 @dataclass(frozen=True)
@@ -232,7 +242,7 @@ def _rank(run: _Run, ctx: Context, pool: Pool) -> list[Grasp]:
     s = run.s
     t = time.perf_counter()
     nominal = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
-    best = nominal[: s.top + s.top // 2 + 2] if s.top > 0 else []
+    best = nominal[: ranked_pool(s.top)]
     solver = ctx.planner.solver()
     disturbance: dict[int, float] = {}
     for i in best:
@@ -317,7 +327,7 @@ def _summary(run: _Run, grasps: list[Grasp]) -> JsonObject:
         "returned": len(grasps),
         "robust": {"metric": ROBUST_METRIC, "perturbations": s.perturbations,
                    "pose_noise": {"mm": s.pose_noise[0] * 1e3, "deg": math.degrees(s.pose_noise[1])},
-                   "evaluated": min(len(run.found), s.top + s.top // 2 + 2) if s.top > 0 else 0,
+                   "evaluated": min(len(run.found), ranked_pool(s.top)),
                    "perturbed": run.perturbed},
         "time_s": {**{k: round(v, 4) for k, v in run.times.items()}, "total": round(total, 4)},
         "rates": {
