@@ -217,6 +217,13 @@ def _ipow(a: Any, k: int) -> Any:
 
 
 # Each function: (value(u), derivative(u)) for the unary whitelist.
+def _full(np: Any, v: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """A fresh float array of `shape` holding v (a scalar or an array of that shape: a closure may
+    return its input itself, so the result is always a copy)."""
+    a = np.asarray(v, dtype=float)
+    return a.copy() if a.shape == shape else np.broadcast_to(a, shape).copy()
+
+
 def _unary_table(np: Any) -> dict[str, Any]:
     def log_(u: Any) -> tuple[Any, Any]:
         return np.log(u), 1.0 / u
@@ -417,8 +424,7 @@ class Expression:
         fn = self._with_derivative
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
             v, d = fn(xa) if callable(fn) else (fn, 0.0)
-        return (np.broadcast_to(np.asarray(v, dtype=float), xa.shape).copy(),
-                np.broadcast_to(np.asarray(d, dtype=float), xa.shape).copy())
+        return _full(np, v, xa.shape), _full(np, d, xa.shape)
 
     def __call__(self, x: ArrayLike) -> np.ndarray:
         """Evaluate the value only (value-only closures: no derivative is computed)."""
@@ -428,4 +434,4 @@ class Expression:
         fn = self._value_only
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
             v = fn(xa) if callable(fn) else fn
-        return np.broadcast_to(np.asarray(v, dtype=float), xa.shape).copy()
+        return _full(np, v, xa.shape)

@@ -149,6 +149,7 @@ class _Kinematics:
     child_link: np.ndarray  # (nj,) int
     origins: np.ndarray  # (nj, 4, 4)
     axes: np.ndarray  # (nj, 3)
+    rodrigues: np.ndarray  # (nj, 3, 9): I, K and K² of each joint's axis, flattened (`_rotations`)
     coupling_order: tuple[int, ...]  # joints in mimic-evaluation order (sources first)
 
     @classmethod
@@ -183,6 +184,8 @@ class _Kinematics:
             child_link=np.array([link_index[j.child] for j in hand.joints], dtype=int),
             origins=np.stack([j.origin for j in hand.joints]) if nj else np.zeros((0, 4, 4)),
             axes=np.stack([j.axis for j in hand.joints]) if nj else np.zeros((0, 3)),
+            rodrigues=np.stack([_rodrigues_terms(np.asarray(j.axis, float)) for j in hand.joints])
+            if nj else np.zeros((0, 3, 9)),
             coupling_order=tuple(order),
         )
 
@@ -391,7 +394,7 @@ class Hand:
             if j.type == "prismatic":
                 child[:, :3, 3] += (base[:, :3, :3] @ axes[i]) * q[:, i, None]
             else:
-                child[:, :3, :3] = base[:, :3, :3] @ _rotations(axes[i], q[:, i])
+                child[:, :3, :3] = base[:, :3, :3] @ _rotations(kin.rodrigues[i], q[:, i])
             poses[kin.child_link[i]] = child
         done = [p for p in poses if p is not None]
         assert len(done) == len(poses), "every link is reached from the root"
@@ -442,12 +445,16 @@ class Hand:
         return poses[:, :3, :3] @ f.contact_offset + poses[:, :3, 3]
 
 
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Batched Rodrigues rotation about a fixed unit axis: (N,) angles → (N, 3, 3)."""
+def _rodrigues_terms(axis: np.ndarray) -> np.ndarray:
+    """(3, 9): the identity, the cross-product matrix K of a unit axis and K², each flattened."""
     x, y, z = axis
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    K2 = K @ K
+    return np.stack([np.eye(3).ravel(), K.ravel(), (K @ K).ravel()])
+
+
+def _rotations(terms: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Batched Rodrigues rotation about a fixed unit axis (its `_rodrigues_terms`): (N,) angles → (N, 3, 3)."""
     s = np.sin(angles)[:, None]
     c = (1.0 - np.cos(angles))[:, None]
     # one broadcast for the nine entries (the same operations per entry, so the same bits): 2-3x faster
-    return (np.eye(3).ravel() + s * K.ravel() + c * K2.ravel()).reshape(-1, 3, 3)
+    return (terms[0] + s * terms[1] + c * terms[2]).reshape(-1, 3, 3)

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from eegrasp.arrays import norms
+
 _TINY = 1e-300  # floor on |x|/a, |y|/a, |z|/a before taking logs (coordinate planes)
 
 
@@ -110,7 +112,7 @@ class Superquadric:
         ellipsoid) is returned.
         """
         q = self.to_object(p_palm)
-        r = np.linalg.norm(q, axis=1)
+        r = norms(q, axis=1)
         logF = self._log_terms(q)[3]
         with np.errstate(over="ignore"):
             d = r * (1.0 - np.exp(-0.5 * self.eps[0] * logF))
@@ -153,8 +155,8 @@ class Superquadric:
         expo = np.array([2.0 / e2 - 1.0, 2.0 / e2 - 1.0, 2.0 / e1 - 1.0])
         sgn = np.where(q > 0, 1.0, np.where(q < 0, -1.0, np.where(expo < 0, 1.0, 0.0)))
         g = sgn * np.exp(lg - lg.max(axis=1, keepdims=True))
-        nrm = np.linalg.norm(g, axis=1, keepdims=True)
-        centre = (np.linalg.norm(q, axis=1) <= 1e-12 * float(self.a.min())) | (nrm[:, 0] == 0)
+        nrm = norms(g, axis=1, keepdims=True)
+        centre = (norms(q, axis=1) <= 1e-12 * float(self.a.min())) | (nrm[:, 0] == 0)
         g = np.where(centre[:, None], np.array([0.0, 0.0, 1.0]), g / np.where(nrm == 0, 1.0, nrm))
         return g
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from eegrasp.arrays import cross, norms
+
 RANK_TOL = 1e-9  # relative singular-value tolerance for the wrench-space rank
 MARGIN_TOL = 1e-9  # ε at or below this is "on the boundary": not in force closure
 
@@ -56,13 +58,13 @@ def default_tangents(normals: np.ndarray) -> np.ndarray:
     k = np.argmin(np.abs(n) + np.arange(3) * 1e-12, axis=1)
     e = np.eye(3)[k]
     t = e - np.sum(e * n, axis=1, keepdims=True) * n
-    return t / np.linalg.norm(t, axis=1, keepdims=True)
+    return t / norms(t, axis=1, keepdims=True)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length."""
     v = np.atleast_2d(np.asarray(v, dtype=float))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
+    return v / norms(v, axis=1, keepdims=True)
 
 
 def cone_edges(
@@ -79,7 +81,7 @@ def cone_edges(
         raise ValueError("a friction pyramid needs at least one edge")
     t1 = default_tangents(n) if tangents is None else np.atleast_2d(np.asarray(tangents, dtype=float))
     t1 = _unit(t1 - np.sum(t1 * n, axis=1, keepdims=True) * n)
-    t2 = np.cross(n, t1)
+    t2 = cross(n, t1)
     th = phase + 2.0 * np.pi * np.arange(m) / m
     dirs = np.cos(th)[None, :, None] * t1[:, None, :] + np.sin(th)[None, :, None] * t2[:, None, :]
     return n[:, None, :] + mu[:, None, None] * dirs
@@ -108,13 +110,13 @@ def primitive_wrenches(
         raise ValueError("the characteristic length rho must be > 0")
     edges = cone_edges(n, mu, m, phase, tangents)  # (n, m, 3)
     arm = p - np.asarray(center, dtype=float)
-    torque = np.cross(arm[:, None, :], edges) / rho
+    torque = cross(arm[:, None, :], edges) / rho
     w = np.concatenate([edges, torque], axis=2)  # (n, m, 6)
     if model == "soft":
         if gamma is None:
             raise ValueError("the soft-finger model needs a torsional friction coefficient gamma (m)")
         g = np.broadcast_to(np.asarray(gamma, dtype=float), (n.shape[0],))
-        base = np.cross(arm, n)
+        base = cross(arm, n)
         tors = [np.concatenate([n, (base + s * g[:, None] * n) / rho], axis=1) for s in (1.0, -1.0)]
         w = np.concatenate([w, np.stack(tors, axis=1)], axis=1)
     elif model != "point":

@@ -30,6 +30,8 @@ import clarabel
 import numpy as np
 from scipy import sparse
 
+from eegrasp.arrays import cross
+
 if TYPE_CHECKING:
     import cvxpy as cp
 
@@ -47,7 +49,7 @@ def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     k = int(np.argmin(np.abs(n) + np.arange(3) * 1e-12))
     t1 = np.eye(3)[k] - n[k] * n
     t1 /= np.linalg.norm(t1)
-    return t1, np.cross(n, t1)
+    return t1, cross(n, t1)
 
 
 def pyramid_edges(normal: np.ndarray, mu: float, m: int) -> np.ndarray:
@@ -200,7 +202,7 @@ class ForceSolver:
             r = data.points[i] - data.centre
             E[3 * i : 3 * i + 3, i * m : (i + 1) * m] = Ei
             A[:3, i * m : (i + 1) * m] = Ei
-            A[3:, i * m : (i + 1) * m] = np.cross(r, Ei.T).T
+            A[3:, i * m : (i + 1) * m] = cross(r, Ei.T).T
             Tq[:, i * m : (i + 1) * m] = data.jacobians[i].T @ Ei
             if self.soft:
                 A[3:, n * m + i] = data.normals[i]

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from eegrasp.arrays import cross
+
 if TYPE_CHECKING:
     from eegrasp.hand.model import Finger, Hand
 
@@ -82,5 +84,5 @@ def point_jacobians(hand: Hand, poses: np.ndarray, links: list[str], local_point
                 continue
             Tc = poses[hand.link_index[jt.child]]
             z = Tc[:3, :3] @ np.asarray(jt.axis, dtype=float)
-            J[k, :, i] = z if jt.type == "prismatic" else np.cross(z, p - Tc[:3, 3])
+            J[k, :, i] = z if jt.type == "prismatic" else cross(z, p - Tc[:3, 3])
     return pts, J

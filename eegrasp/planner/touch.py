@@ -43,6 +43,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from eegrasp.arrays import norms
+
 if TYPE_CHECKING:
     from eegrasp.hand.model import Hand, Shape
     from eegrasp.objects.superquadric import Superquadric
@@ -465,7 +467,7 @@ def shape_bounds(geom: Geometry, poses: np.ndarray, sq: Superquadric, posed: Pos
         rows = slice(None) if posed.rows is None else posed.rows
         c, axes, ext6 = posed.box_centre[rows], posed.box_axes[rows], posed.box_ext[rows]
     rel = c - sq.center
-    nrm = np.linalg.norm(rel, axis=-1, keepdims=True)
+    nrm = norms(rel, axis=-1, keepdims=True)
     radial = rel / np.where(nrm > 0, nrm, 1.0)
     normal = sq.normals(sq.radial_projection(c.reshape(-1, 3))).reshape(c.shape)
     dirs = np.concatenate([axes, -axes, radial[:, :, None, :], normal[:, :, None, :]], axis=2)  # (N, B, 8, 3)
@@ -512,9 +514,9 @@ def _face_values_at(geom: Geometry, c: np.ndarray, m: np.ndarray, ax: np.ndarray
 def _run_min(rows: np.ndarray, shapes: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                                              np.ndarray]:
     """Min and argmin of v over runs of equal (row, shape) — pairs come row-major, shapes contiguous."""
-    start = np.flatnonzero(np.r_[True, (rows[1:] != rows[:-1]) | (shapes[1:] != shapes[:-1])])
+    start = np.flatnonzero(np.concatenate(([True], (rows[1:] != rows[:-1]) | (shapes[1:] != shapes[:-1]))))
     mins = np.minimum.reduceat(v, start)
-    run = np.repeat(np.arange(len(start)), np.diff(np.r_[start, len(v)]))
+    run = np.repeat(np.arange(len(start)), np.diff(np.append(start, len(v))))
     idx = np.where(v == mins[run], np.arange(len(v)), len(v))
     arg = np.minimum.reduceat(idx, start)
     return rows[start], shapes[start], mins, arg

@@ -173,7 +173,7 @@ class TipFK:
 
     def poses(self, q: np.ndarray) -> np.ndarray:
         """Joint positions (N, nj) → (N, len(links), 4, 4) root-frame poses of the links."""
-        from eegrasp.hand.model import _rotations
+        from eegrasp.hand.model import _rodrigues_terms, _rotations
 
         n = q.shape[0]
         eye = np.broadcast_to(np.eye(4), (n, 4, 4))
@@ -187,7 +187,7 @@ class TipFK:
             if j.type == "prismatic":
                 out[:, :3, 3] += (base[:, :3, :3] @ j.axis) * q[:, i, None]
             else:
-                out[:, :3, :3] = base[:, :3, :3] @ _rotations(j.axis, q[:, i])
+                out[:, :3, :3] = base[:, :3, :3] @ _rotations(_rodrigues_terms(np.asarray(j.axis, float)), q[:, i])
             pose[j.child] = out
         return np.stack([pose[ln] if ln in pose else eye for ln in self.links], axis=1)
 
