@@ -13,6 +13,7 @@ and the functions in `FUNCTIONS`; anything else is refused at parse time.
 from __future__ import annotations
 
 import math
+import operator
 import re
 from dataclasses import dataclass
 from functools import cached_property
@@ -203,16 +204,20 @@ def _small_int(node: Node) -> int | None:
 
 
 def _ipow(a: Any, k: int) -> Any:
-    """a**k for a small integer k by repeated multiplication (exact, and much faster than np.power)."""
+    """a**k for a small integer k by repeated multiplication (exact, and much faster than np.power):
+    binary powering, the first factor taken as is (1·y is y, bit for bit)."""
     if k < 0:
         return 1.0 / _ipow(a, -k)
-    out: Any = 1.0
+    if k == 0:
+        return 1.0
+    out: Any = None
     base = a
     while k:
         if k & 1:
-            out = out * base
-        base = base * base
+            out = base if out is None else out * base
         k >>= 1
+        if k:
+            base = base * base
     return out
 
 
@@ -352,7 +357,7 @@ def _compile_value(node: Node, np: Any, table: dict[str, Any]) -> Compiled:
     if op == "num":
         return float(node.args[0])
     if op == "var":
-        return lambda x: x
+        return _identity
     if op == "neg":
         a = _compile_value(node.args[0], np, table)
         return -a if not callable(a) else (lambda x: -a(x))
@@ -375,15 +380,28 @@ def _compile_value(node: Node, np: Any, table: dict[str, Any]) -> Compiled:
     b = _compile_value(node.args[1], np, table)
     if not callable(a) and not callable(b):
         return float(_compile(node, np, table))
-    fa = a if callable(a) else (lambda x, c=a: c)
-    fb = b if callable(b) else (lambda x, c=b: c)
-    k = _small_int(node.args[1]) if op == "pow" else None
+    k = _small_int(node.args[1]) if op == "pow" and callable(a) else None
     if k is not None:
-        return lambda x: _ipow(fa(x), k)
-    ops = {"add": lambda p, q: p + q, "sub": lambda p, q: p - q, "mul": lambda p, q: p * q,
-           "div": lambda p, q: p / q, "pow": np.power}
-    fn = ops[op]
-    return lambda x: fn(fa(x), fb(x))
+        return (lambda x: _ipow(x, k)) if a is _identity else (lambda x: _ipow(a(x), k))
+    return _value_binary(np.power if op == "pow" else _OPS[op], a, b)
+
+
+_OPS = {"add": operator.add, "sub": operator.sub, "mul": operator.mul, "div": operator.truediv}
+
+
+def _identity(x: Any) -> Any:
+    """The variable itself (recognised by identity, so its users skip the call)."""
+    return x
+
+
+def _value_binary(fn: Any, a: Any, b: Any) -> Any:
+    """x -> fn(a(x), b(x)) with a constant operand or the bare variable passed as is (the same
+    operation on the same operands as the general closure, one or two calls fewer)."""
+    if not callable(b):
+        return (lambda x: fn(x, b)) if a is _identity else (lambda x: fn(a(x), b))
+    if not callable(a):
+        return (lambda x: fn(a, x)) if b is _identity else (lambda x: fn(a, b(x)))
+    return lambda x: fn(a(x), b(x))
 
 
 @dataclass(frozen=True)
