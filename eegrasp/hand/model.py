@@ -382,6 +382,7 @@ class Hand:
         poses: list[np.ndarray | None] = [None] * len(self.links)
         poses[0] = np.broadcast_to(np.eye(4), (n, 4, 4))
         origins, axes = kin.origins, kin.axes
+        rot = _all_rotations(kin.rodrigues, q)  # (N, nj, 3, 3): every joint's Rodrigues rotation at once
         for i, j in enumerate(self.joints):
             parent = poses[kin.parent_link[i]]
             assert parent is not None
@@ -394,7 +395,7 @@ class Hand:
             if j.type == "prismatic":
                 child[:, :3, 3] += (base[:, :3, :3] @ axes[i]) * q[:, i, None]
             else:
-                child[:, :3, :3] = base[:, :3, :3] @ _rotations(kin.rodrigues[i], q[:, i])
+                child[:, :3, :3] = base[:, :3, :3] @ rot[:, i]
             poses[kin.child_link[i]] = child
         done = [p for p in poses if p is not None]
         assert len(done) == len(poses), "every link is reached from the root"
@@ -450,6 +451,14 @@ def _rodrigues_terms(axis: np.ndarray) -> np.ndarray:
     x, y, z = axis
     K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     return np.stack([np.eye(3).ravel(), K.ravel(), (K @ K).ravel()])
+
+
+def _all_rotations(terms: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N, nj, 3, 3) Rodrigues rotations of every joint (`terms` (nj, 3, 9)) at joint positions q (N, nj):
+    the entries of `_rotations`, in one broadcast for all joints."""
+    s = np.sin(q)[:, :, None]
+    c = (1.0 - np.cos(q))[:, :, None]
+    return (terms[:, 0] + s * terms[:, 1] + c * terms[:, 2]).reshape(q.shape[0], q.shape[1], 3, 3)
 
 
 def _rotations(terms: np.ndarray, angles: np.ndarray) -> np.ndarray:
