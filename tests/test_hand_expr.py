@@ -110,3 +110,20 @@ def test_deep_nesting_is_bounded() -> None:
     with pytest.raises(ExpressionError):
         Expression.compile("(" * 500 + "x" + ")" * 500)
     assert math.isfinite(Expression.compile("((((x))))")(np.array([1.0]))[0])
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["x", "x^1", "2*x", "x*2", "x^3", "x^-2", "2-x", "x/4", "-x + 1",
+     "0.3378*x^4 + -1.179*x^3 + 1.103*x^2 + 0.7363*x + 0.01468"],
+)
+def test_value_path_gives_the_derivative_paths_value_bit_for_bit_in_a_fresh_array(text: str) -> None:
+    """The value-only closures (the couplings' hot path, with constants and the bare variable passed
+    straight to the operators) compute exactly what the forward-mode closures do, and never hand back
+    the caller's array."""
+    e = Expression.compile(text)
+    x = np.linspace(-1.5, 1.5, 41)
+    v = e(x)
+    assert v.tobytes() == e.value_and_derivative(x)[0].tobytes()
+    v[:] = 7.0
+    assert not np.any(x == 7.0)
