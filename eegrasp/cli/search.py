@@ -80,7 +80,7 @@ def search(
     obj: Annotated[Path, typer.Argument(metavar="OBJECT", help="Object YAML (its pose: load frame, --near centre).")],
     budget: Annotated[int | None, Opt(help="Candidate poses to screen (default 2000; none with --time).")] = None,
     time_s: Annotated[float | None, Opt("--time", help="Search for this many seconds instead of a budget.")] = None,
-    top: Annotated[int, Opt(help="Grasps to print, best first.")] = 10,
+    top: Annotated[int, Opt(help="Grasps to print, best first (any K ≤ 10: the first K of the default 10).")] = 10,
     seed: Annotated[int, Opt(help="Seed of every random choice.")] = 0,
     approach: Annotated[str | None, Opt(help='Approach "X,Y,Z", object frame (the hand moves along it).')] = None,
     approach_cone: Annotated[float | None, Opt(help="Half-angle (deg) around --approach (default: the file pose's).")
