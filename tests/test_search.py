@@ -273,6 +273,28 @@ def test_a_smaller_top_prints_the_first_lines_of_the_default(heri):
     assert [(g.candidate, g.robust) for g in three.grasps] == [(g.candidate, g.robust) for g in ten.grasps[:3]]
 
 
+def test_a_sweeps_first_plan_evaluates_pairs_and_later_plans_the_placed_tables_with_the_same_bits(heri):
+    """`eegrasp plan` plans once: the memoised sweep's features are placed in tables (for a search's
+    hundreds of plans) only from its second use on, and both paths give the same plan, bit for bit."""
+    import eegrasp.planner.pad_regions as pr
+    from eegrasp.planner.pipeline import Planner
+
+    spec = load_object(OBJECTS / "object01.yaml")
+    planner = Planner(PlanSettings())
+    pr._POSED.clear()
+    runs = []
+    for _ in range(2):
+        r = planner.plan(heri, spec.superquadric, spec.external_wrench(), heri_columns(heri))
+        runs.append((r, next(iter(pr._POSED.values()))[2]))
+    (first, tables_after_first), (second, tables_after_second) = runs
+    assert tables_after_first is None and tables_after_second is not None
+    assert first.status == second.status == "ok" and first.margin == second.margin
+    for a, b in zip(first.contacts, second.contacts, strict=True):
+        assert np.asarray(a.point).tobytes() == np.asarray(b.point).tobytes()
+        assert np.asarray(a.force).tobytes() == np.asarray(b.force).tobytes()
+    assert all(first.motors[k].tobytes() == second.motors[k].tobytes() for k in first.motors)
+
+
 def test_best_robust_quality_at_least_the_paper_pose(heri):
     """Objects 01, 02: the search's best robust figures ≥ the paper pose's under the same perturbations."""
     cols = heri_columns(heri)

@@ -170,22 +170,25 @@ def _first_touches(hg: HandGeometry, poses: np.ndarray, where: dict[str, slice],
 
 SweepPoses = tuple[np.ndarray, dict[str, slice]]
 
-_POSED: dict[int, tuple[np.ndarray, Geometry, Posed]] = {}
+_POSED: dict[int, tuple[np.ndarray, Geometry, Posed | None]] = {}
 
 
 def _posed(geom: Geometry, poses: np.ndarray) -> Posed | None:
-    """The features placed at memoised (read-only) sweep poses, once per sweep: they do not depend on
-    the object, and a search evaluates the same sweep against hundreds of object poses. None for
-    poses computed for one plan (placing every feature would cost more than the pairs it needs)."""
+    """The features placed at memoised (read-only) sweep poses, from the second evaluation of a sweep
+    on: they do not depend on the object, and a search evaluates the same sweep against hundreds of
+    object poses, while a single plan (`eegrasp plan`) needs only the few pairs the bounds leave and
+    would pay for placing all of them (~20 ms). None for poses computed for one plan and for a
+    sweep's first use; both paths give the same bits (`feature_values`)."""
     if poses.flags.writeable:
         return None
     hit = _POSED.get(id(poses))
-    if hit is not None and hit[0] is poses and hit[1] is geom:
-        return hit[2]
-    out = pose_geometry(geom, poses)
-    _POSED.clear()
-    _POSED[id(poses)] = (poses, geom, out)
-    return out
+    if hit is None or hit[0] is not poses or hit[1] is not geom:
+        _POSED.clear()
+        _POSED[id(poses)] = (poses, geom, None)
+        return None
+    if hit[2] is None:
+        _POSED[id(poses)] = (poses, geom, pose_geometry(geom, poses))
+    return _POSED[id(poses)][2]
 
 
 _WS_CACHE: dict[tuple[int, int, int], tuple[Hand, tuple[tuple[Workspace, ...], SweepPoses | None]]] = {}
