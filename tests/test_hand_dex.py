@@ -301,3 +301,33 @@ def test_a_no_grasp_plan_reads_back(tmp_path: Path) -> None:
     assert r.returncode == 2 and "nothing to simulate" in r.stderr and r.stderr.count("\n") == 1
     r = run_cli("show", str(plan), "-o", str(tmp_path / "plan.png"), cwd=REPO)
     assert r.returncode == 0, r.stderr
+
+
+def test_allegro_grazing_path_sample_is_taken_as_is_not_refined() -> None:
+    """A multi-actuator finger's surface sample 10 nm–1 µm outside with no touch along its path from
+    open is a grazing contact at the sample itself (a bracket of width 0). Refining it as a bracket
+    (no sign change inside) was an internal error: this pose, one of `eegrasp search ALLEGRO
+    objects/sphere_allegro.yaml --budget 300`'s perturbed re-plans, stopped the search with exit 1."""
+    dex_or_skip()
+    import numpy as np
+
+    from eegrasp.constants import SEARCH_FRICTION_SAFETY
+    from eegrasp.objects.io import load_object
+    from eegrasp.objects.superquadric import Superquadric
+    from eegrasp.planner.pipeline import Planner, PlanSettings, primitive_columns
+    from eegrasp.primitives.cache import cached_primitives
+
+    hand = load_hand(ALLEGRO)
+    cols = primitive_columns(cached_primitives(hand).available, hand.n_actuators)
+    spec = load_object(OBJECTS / "sphere_allegro.yaml")
+    R = np.array([[-0.35190263482104644, 0.13316553686031468, 0.9265157718024606],
+                  [0.12822383309023705, -0.9736394437811315, 0.1886395561413765],
+                  [0.9272125884788515, 0.185184160516694, 0.3255512900605295]])
+    p = np.array([0.05543165633364316, 0.006160037582249991, 0.01442223262003195])
+    sq = Superquadric(spec.superquadric.a, spec.superquadric.eps, p, R, "sphere_allegro")
+    w = spec.external_wrench()
+    res = Planner(PlanSettings(friction_safety=SEARCH_FRICTION_SAFETY)).plan(
+        hand, sq, np.concatenate([R @ w[:3], R @ w[3:]]), cols)
+    assert res.status == "ok" and all(not r.empty for r in res.regions)
+    for c in res.contacts:  # every contact on the surface, grazing ones within the surface tolerance
+        assert abs(float(sq.radial_distance(np.asarray(c.point)[None])[0])) <= 1e-6

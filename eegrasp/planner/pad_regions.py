@@ -325,9 +325,14 @@ def path_regions(hand: Hand, ws: Workspace, sq: Superquadric, gap: float) -> Reg
         if not pv[i, 0] > 0:
             continue  # touching at the open configuration already: no path from outside
         hits = np.flatnonzero(pv[i] <= 0.0)
-        j = int(hits[0]) if len(hits) else PATH_STEPS  # grazing within the tolerance: the sample itself
-        g.a, g.b = float(steps[j - 1]), float(steps[j])
-        g.va, g.vb = float(pv[i, j - 1]), float(pv[i, j])
+        if len(hits):
+            j = int(hits[0])
+            g.a, g.b = float(steps[j - 1]), float(steps[j])
+            g.va, g.vb = float(pv[i, j - 1]), float(pv[i, j])
+        else:  # grazing within SURFACE_TOL but outside: the sample itself (a bracket of width 0, not refined)
+            j = PATH_STEPS
+            g.a = g.b = float(steps[j])
+            g.va = g.vb = float(pv[i, j])
         g.pending = functools.partial(touch, i, j)
         segs.append(g)
     refine_segments(hand, hg.geom, segs, sq, q0)
