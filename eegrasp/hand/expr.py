@@ -221,7 +221,6 @@ def _ipow(a: Any, k: int) -> Any:
     return out
 
 
-# Each function: (value(u), derivative(u)) for the unary whitelist.
 def _full(np: Any, v: Any, shape: tuple[int, ...]) -> np.ndarray:
     """A fresh float array of `shape` holding v (a scalar or an array of that shape: a closure may
     return its input itself, so the result is always a copy)."""
@@ -229,6 +228,7 @@ def _full(np: Any, v: Any, shape: tuple[int, ...]) -> np.ndarray:
     return a.copy() if a.shape == shape else np.broadcast_to(a, shape).copy()
 
 
+# Each function: (value(u), derivative(u)) for the unary whitelist.
 def _unary_table(np: Any) -> dict[str, Any]:
     def log_(u: Any) -> tuple[Any, Any]:
         return np.log(u), 1.0 / u

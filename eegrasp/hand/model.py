@@ -149,7 +149,7 @@ class _Kinematics:
     child_link: np.ndarray  # (nj,) int
     origins: np.ndarray  # (nj, 4, 4)
     axes: np.ndarray  # (nj, 3)
-    rodrigues: np.ndarray  # (nj, 3, 9): I, K and K² of each joint's axis, flattened (`_rotations`)
+    rodrigues: np.ndarray  # (nj, 3, 9): I, K and K² of each joint's axis, flattened (`_all_rotations`)
     coupling_order: tuple[int, ...]  # joints in mimic-evaluation order (sources first)
 
     @classmethod
@@ -454,16 +454,9 @@ def _rodrigues_terms(axis: np.ndarray) -> np.ndarray:
 
 
 def _all_rotations(terms: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """(N, nj, 3, 3) Rodrigues rotations of every joint (`terms` (nj, 3, 9)) at joint positions q (N, nj):
-    the entries of `_rotations`, in one broadcast for all joints."""
+    """(N, nj, 3, 3) Rodrigues rotations I + sin q·K + (1 − cos q)·K² of every joint (`terms` (nj, 3, 9))
+    at joint positions q (N, nj), in one broadcast (the same operations per entry, so the same bits)."""
     s = np.sin(q)[:, :, None]
     c = (1.0 - np.cos(q))[:, :, None]
     return (terms[:, 0] + s * terms[:, 1] + c * terms[:, 2]).reshape(q.shape[0], q.shape[1], 3, 3)
 
-
-def _rotations(terms: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Batched Rodrigues rotation about a fixed unit axis (its `_rodrigues_terms`): (N,) angles → (N, 3, 3)."""
-    s = np.sin(angles)[:, None]
-    c = (1.0 - np.cos(angles))[:, None]
-    # one broadcast for the nine entries (the same operations per entry, so the same bits): 2-3x faster
-    return (terms[0] + s * terms[1] + c * terms[2]).reshape(-1, 3, 3)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from eegrasp.errors import InputError
+from eegrasp.hand.model import _all_rotations, _rodrigues_terms
 from eegrasp.primitives.model import Primitive, PrimitiveSet, State, make_primitive, sort_key
 from eegrasp.primitives.rules import TipMap, kinematic_primitives, tip_map
 from eegrasp.primitives.sampling import grid, stage_rng, uniform, widened_limits
@@ -170,15 +171,18 @@ class TipFK:
         plan = sorted({i for ln in self.links for i in hand.path_joints(ln)})
         self.steps = [(i, hand.joints[i]) for i in plan]
         self.root = hand.root
+        self.joints = np.array(plan, dtype=int)
+        self.rodrigues = np.stack([_rodrigues_terms(np.asarray(j.axis, float)) for _, j in self.steps]
+                                  ) if plan else np.zeros((0, 3, 9))  # (len(plan), 3, 9), once
 
     def poses(self, q: np.ndarray) -> np.ndarray:
         """Joint positions (N, nj) → (N, len(links), 4, 4) root-frame poses of the links."""
-        from eegrasp.hand.model import _rodrigues_terms, _rotations
 
         n = q.shape[0]
         eye = np.broadcast_to(np.eye(4), (n, 4, 4))
         pose: dict[str, np.ndarray] = {self.root: eye}
-        for i, j in self.steps:
+        rot = _all_rotations(self.rodrigues, q[:, self.joints])  # (N, len(steps), 3, 3), as Hand.fk_joints
+        for k, (i, j) in enumerate(self.steps):
             base = pose[j.parent] @ j.origin
             if j.type == "fixed":
                 pose[j.child] = base
@@ -187,7 +191,7 @@ class TipFK:
             if j.type == "prismatic":
                 out[:, :3, 3] += (base[:, :3, :3] @ j.axis) * q[:, i, None]
             else:
-                out[:, :3, :3] = base[:, :3, :3] @ _rotations(_rodrigues_terms(np.asarray(j.axis, float)), q[:, i])
+                out[:, :3, :3] = base[:, :3, :3] @ rot[:, k]
             pose[j.child] = out
         return np.stack([pose[ln] if ln in pose else eye for ln in self.links], axis=1)
 
