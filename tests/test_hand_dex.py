@@ -311,23 +311,24 @@ def test_allegro_grazing_path_sample_is_taken_as_is_not_refined() -> None:
     dex_or_skip()
     import numpy as np
 
-    from eegrasp.constants import SEARCH_FRICTION_SAFETY
     from eegrasp.objects.io import load_object
     from eegrasp.objects.superquadric import Superquadric
-    from eegrasp.planner.pipeline import Planner, PlanSettings, primitive_columns
+    from eegrasp.planner.pipeline import primitive_columns
     from eegrasp.primitives.cache import cached_primitives
+    from eegrasp.search import SearchSettings
+    from eegrasp.search.evaluate import plan_at
+    from eegrasp.search.run import make_context
 
     hand = load_hand(ALLEGRO)
     cols = primitive_columns(cached_primitives(hand).available, hand.n_actuators)
     spec = load_object(OBJECTS / "sphere_allegro.yaml")
+    ctx = make_context(hand, cols, spec.superquadric, spec.external_wrench(), SearchSettings())
     R = np.array([[-0.35190263482104644, 0.13316553686031468, 0.9265157718024606],
                   [0.12822383309023705, -0.9736394437811315, 0.1886395561413765],
                   [0.9272125884788515, 0.185184160516694, 0.3255512900605295]])
     p = np.array([0.05543165633364316, 0.006160037582249991, 0.01442223262003195])
+    res = plan_at(ctx, R, p)  # the search's own planner and load at this pose
     sq = Superquadric(spec.superquadric.a, spec.superquadric.eps, p, R, "sphere_allegro")
-    w = spec.external_wrench()
-    res = Planner(PlanSettings(friction_safety=SEARCH_FRICTION_SAFETY)).plan(
-        hand, sq, np.concatenate([R @ w[:3], R @ w[3:]]), cols)
     assert res.status == "ok" and all(not r.empty for r in res.regions)
     for c in res.contacts:  # every contact on the surface, grazing ones within the surface tolerance
         assert abs(float(sq.radial_distance(np.asarray(c.point)[None])[0])) <= 1e-6
