@@ -103,8 +103,9 @@ def test_fifo_refused(tmp_path: Path, capsys, what: str) -> None:
 
 
 @pytest.mark.parametrize("cmd", [["simulate"], ["send", "--port", "/dev/null"], ["emulate", "--contact-plan"]])
-def test_plan_fifo_refused(tmp_path: Path, capsys, cmd: list[str]) -> None:
+def test_plan_fifo_refused(tmp_path: Path, capsys, monkeypatch, cmd: list[str]) -> None:
     """A plan path that is a FIFO would block the read for ever (stdin is `-`)."""
+    monkeypatch.chdir(tmp_path)  # send's default run log goes to the working folder, not the checkout
     fifo = tmp_path / "plan.json"
     os.mkfifo(fifo)
     args = [cmd[0], str(fifo), *cmd[1:]] if cmd[0] != "emulate" else [*cmd, str(fifo)]
