@@ -9,6 +9,7 @@ silently keep the last one).
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +99,9 @@ def _refuse_shared_nodes(root: Any) -> None:
             todo.extend(node.value)
 
 
+_EXP_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+
+
 def _strict_loader(sequence_keys: bool) -> Any:
     """A safe loader without aliases and without duplicate keys; optionally with list keys as tuples
     (ROSEE). libyaml's parser and composer (CSafeLoader, ~10x faster) where PyYAML was built with it."""
@@ -147,6 +151,8 @@ def _strict_loader(sequence_keys: bool) -> Any:
             return out
 
     StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, StrictLoader.construct_mapping)
+    # YAML 1.2 floats that YAML 1.1 (PyYAML) reads as text: 1e5, 3e-3, 2.5E4 (1.1 wants 3.0e-3)
+    StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXP_FLOAT, list("-+0123456789."))
     _LOADERS[sequence_keys] = StrictLoader
     return StrictLoader
 

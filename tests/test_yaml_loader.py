@@ -71,3 +71,15 @@ def test_sequence_keys_become_tuples(loader) -> None:
 def test_python_tags_refused(loader) -> None:
     with pytest.raises(InputError, match="could not determine a constructor"):
         textfile.parse_yaml("a: !!python/object/apply:os.system [true]\n", "f.yaml")
+
+
+def test_exponent_floats_without_a_dot_are_numbers(loader) -> None:
+    """YAML 1.2 floats (1e5, 3e-3) read as numbers; PyYAML's YAML 1.1 rules left them text, which every
+    number field then refused ("expected a number, got '3e-3'")."""
+    text = "a: [3e-3, 1e5, 2.5E4, -1e-2, +2e3, .5e1, 3.0e-3, 12, 1.5, x1e5, 1e, '1e5', 0x1f]\n"
+    assert yaml.safe_load(text)["a"][:2] == ["3e-3", "1e5"]  # what YAML 1.1 alone gives
+    got = textfile.parse_yaml(text, "f.yaml")["a"]
+    assert got == [0.003, 100000.0, 25000.0, -0.01, 2000.0, 5.0, 0.003, 12, 1.5, "x1e5", "1e", "1e5", 31]
+    assert all(type(v) is float for v in got[:7])
+    for sq in (False, True):  # the ROSEE reader's loader too
+        assert textfile.parse_yaml("JointPos: {m: [1e-1]}\n", "r.yaml", sequence_keys=sq) == {"JointPos": {"m": [0.1]}}
