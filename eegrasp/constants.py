@@ -13,5 +13,6 @@ LIMIT_TOL = 1e-9  # rad (or m): a motor reference within its limits up to roundi
 RESIDUAL_TOL = 1e-9  # a residual (decomposition, clipping) below this is exact, no warning
 SAME_VALUE_TOL = 1e-12  # two actuator values this close are the same value
 
+MAX_FRICTION = 10.0  # the largest pad–object friction coefficient a profile or an object file may give
 MAX_FRICTION_SAFETY = 10.0  # the largest friction safety factor (forces in the cones of μ / F) accepted
 SEARCH_FRICTION_SAFETY = 2.0  # `eegrasp search`'s forces use μ / 2: minimal grips (factor 1) slip in MuJoCo

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from eegrasp.errors import InputError
 from eegrasp.hand import load_hand
 from tests.conftest import PROFILES, rosee_or_skip
 
@@ -195,6 +196,38 @@ def test_profile_referencing_urdf_takes_fingers_from_srdf(tmp_path) -> None:
     assert hand.data.stiffness is not None and hand.collision["LFP2_3"][0].kind == "mesh"
     assert sorted(j.name for j in hand.joints if j.passive) == ["BASE__LFB1", "BASE__LFB2", "BASE__LFB3",
                                                                  "BASE__SFB1"]
+
+
+def test_profile_defaults_give_every_actuator_its_data_without_an_actuators_list(tmp_path) -> None:
+    """docs/profiles.md: `defaults:` apply to every actuator that sets no value — also when the profile
+    lists no actuators (the motors are then the actuated joints in document order); it used to be dropped."""
+    text = (PROFILES / "two_finger.yaml").read_text()
+    head = text[: text.index("\nactuators:")]  # the shipped profile without its actuators list
+    assert "stiffness:" not in head
+    prof = tmp_path / "no_list.yaml"
+    prof.write_text(head.replace("defaults:\n", "defaults:\n  stiffness: 2000.0\n  torque_limit: 35.0\n") + "\n")
+    hand = load_hand(prof)
+    assert hand.actuators == load_hand(PROFILES / "two_finger.yaml").actuators
+    assert hand.data.stiffness is not None and hand.data.stiffness.tolist() == [2000.0] * hand.n_actuators
+    assert hand.data.torque_limit is not None and hand.data.torque_limit.tolist() == [35.0] * hand.n_actuators
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(head.replace("defaults:\n", "defaults:\n  stiffness: -1.0\n") + "\n")
+    with pytest.raises(InputError, match=r"defaults\.stiffness"):
+        load_hand(bad)
+
+
+def test_urdf_profile_without_actuators_list_takes_stiffness_from_defaults(tmp_path) -> None:
+    root = rosee_or_skip()
+    prof = tmp_path / "heri_ref.yaml"
+    prof.write_text(
+        f"name: heri_ref\nkinematics:\n  urdf: {root}/configs/urdf/heri_II.urdf\n"
+        f"  srdf: {root}/configs/srdf/heri_II.srdf\n  packages: {{end_effector: {root}}}\n"
+        "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 2.0, torque_limit: 3.0}\n"
+    )
+    hand = load_hand(prof)
+    assert hand.n_actuators == 4
+    assert hand.data.stiffness is not None and hand.data.stiffness.tolist() == [2.0] * 4
+    assert hand.data.torque_limit is not None and hand.data.torque_limit.tolist() == [3.0] * 4
 
 
 def test_reference_fingers_follow_srdf_rules() -> None:

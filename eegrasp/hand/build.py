@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from eegrasp import validate
+from eegrasp.constants import MAX_FRICTION
 from eegrasp.errors import InputError
 from eegrasp.hand.expr import Expression, ExpressionError
 from eegrasp.hand.files import resolve_uri
@@ -132,6 +133,8 @@ class HandSpec:
     fingers_file: object
     actuators: list[ActuatorSpec] | None = None
     actuators_file: object = None
+    # a profile's `defaults:` for actuators: every actuated joint's data when no `actuators:` list is given
+    actuator_defaults: ActuatorSpec | None = None
     opposing_finger: str | None = None
     opposing_place: str = "opposing_finger"
     options: dict[str, bool | str] = field(default_factory=dict)
@@ -453,6 +456,15 @@ def _per_actuator(spec: HandSpec, attr: str) -> np.ndarray | None:
     return np.array(vals, dtype=float)
 
 
+def _with_default_actuators(spec: HandSpec, order: list[str]) -> HandSpec:
+    """`spec` with one entry per actuator from the profile's defaults when it lists no actuators itself."""
+    d = spec.actuator_defaults
+    if spec.actuators or d is None:
+        return spec
+    acts = [dataclasses.replace(d, name=n) for n in order]
+    return dataclasses.replace(spec, actuators=acts)
+
+
 def _hand_data(spec: HandSpec) -> HandData:
     """The planning data of the motors: stiffness, torque limits, current limits, motor constants."""
     return HandData(stiffness=_per_actuator(spec, "stiffness"), torque_limit=_per_actuator(spec, "torque_limit"),
@@ -484,6 +496,10 @@ def _fingers(hand: Hand, spec: HandSpec, fingers_file: object) -> _Fingers:
                         (fs.force_limit, "force_limit")):
             if v is not None and (not math.isfinite(v) or v < 0):
                 raise InputError.at(fingers_file, f"{fs.place}.{what}", f"{what} {v} must be ≥ 0", f"fix {what}")
+        if fs.friction is not None and fs.friction > MAX_FRICTION:  # as an object file's friction
+            raise InputError.at(fingers_file, f"{fs.place}.friction", f"friction μ = {fs.friction:g} is out of range",
+                                f"give the pad–object friction coefficient, 0 < μ ≤ {MAX_FRICTION:g} (rubber on "
+                                "steel: 0.5)")
         if not acts:
             warnings.append(f"finger {fs.name!r} is moved by no actuator")
         fingers.append(Finger(name=fs.name, tip=fs.tip, contact_link=contact,
@@ -511,6 +527,7 @@ def assemble(raw: RawModel, spec: HandSpec, load_collision: bool = True) -> Hand
     joints = mounts.joints
     warnings.extend(mounts.warnings)
     order = _actuator_order(raw_joints, {j.name: j for j in joints}, spec, f)
+    spec = _with_default_actuators(spec, order)
     tree = Hand(name=spec.name or raw.name, root=link_order[0], links=tuple(link_order), joints=tuple(joints),
                 actuators=tuple(order), fingers=(), collision=collision, data=_hand_data(spec),
                 opposing_finger=spec.opposing_finger, options=dict(spec.options), warnings=(),

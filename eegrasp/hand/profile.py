@@ -432,6 +432,9 @@ def profile_spec(prof: Profile, file: Path) -> HandSpec:
             torque_peak=a.torque_peak if a.torque_peak is not None else d.torque_peak,
             max_current_ma=a.max_current_ma if a.max_current_ma is not None else d.max_current_ma,
         ) for i, a in enumerate(prof.actuators)]
+    defaults = ActuatorSpec(name="", place="defaults", stiffness=d.stiffness, torque_limit=d.torque_limit,
+                            torque_peak=d.torque_peak, max_current_ma=d.max_current_ma)
     return HandSpec(fingers=fingers, fingers_file=file, actuators=actuators, actuators_file=file,
+                    actuator_defaults=defaults,
                     opposing_finger=prof.opposing_finger, options=prof.options.as_dict(),
                     motor_constants=dict(prof.motor_constants), name=prof.name, source=str(file))
