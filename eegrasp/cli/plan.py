@@ -47,7 +47,13 @@ def parse_wrench(text: str) -> list[float]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 6:
         raise InputError.at("--wrench", repr(text), f"expected 6 numbers, got {len(parts)}", fix)
-    return list(validate.vector("--wrench", repr(text), parts, 6, text=True, fix=fix))
+    from eegrasp.objects.io import MAX_WRENCH
+
+    w = list(validate.vector("--wrench", repr(text), parts, 6, text=True, fix=fix))
+    if max(abs(x) for x in w) > MAX_WRENCH:
+        raise InputError.at("--wrench", repr(text), "a component is out of range",
+                            f"give components of magnitude ≤ {MAX_WRENCH:g} (N, N·m)")
+    return w
 
 
 def parse_caps(text: str) -> list[float]:

@@ -76,7 +76,7 @@ def show(
     size: SizeOpt = "1200x800",
     posture: Annotated[str | None, typer.Option(
         "--posture", help="Hand posture: open | pregrasp | final (plans), released (reports), "
-        "'N% closed' (hands). Default: pregrasp, released or open.")] = None,
+        "'N% closed' (hands: 0, 25, 50, 75, 100). Default: pregrasp, released or 0% closed.")] = None,
     hide: Annotated[list[str] | None, typer.Option(
         "--hide", help="Layers to leave out (repeatable or comma-separated): hand, skeleton, object, sweeps, "
         "crossings, contacts, normals, cones, forces, palm, path.")] = None,

@@ -19,6 +19,8 @@ from eegrasp.fit.sampling import sample_triangles
 MIN_POINTS = 20
 FLAT = 1e-3  # a principal spread below this fraction of the largest is "no extent"
 LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+MAX_COORD = 1e3  # m from the palm: beyond, a unit or frame mistake (1e160 overflowed the cluster search)
+MIN_SPAN = 1e-5  # m: a cloud smaller than 10 µm is a unit mistake (its fitted size rounds to 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +98,14 @@ def check_points(src: object, pts: np.ndarray) -> None:
             f"{len(pts)} points; a superquadric needs at least {MIN_POINTS}",
             "give a denser cloud of the object",
         )
+    far = float(np.max(np.abs(pts)))
+    if far > MAX_COORD:
+        raise InputError.at(src, None, f"a coordinate is {far:.3g} m from the palm (more than {MAX_COORD:g} m)",
+                            "check --unit and --frame: the cloud must be in the palm frame, near the hand")
+    span = float(np.max(np.ptp(pts, axis=0)))
+    if span < MIN_SPAN:
+        raise InputError.at(src, None, f"the cloud spans only {span:.3g} m (less than {MIN_SPAN:g} m)",
+                            "check --unit (m, cm or mm): no hand grasps an object this small")
     c = pts - pts.mean(axis=0)
     s = np.linalg.svd(c[:: max(1, len(c) // 20000)], compute_uv=False)
     if s[0] <= 0 or s[1] < FLAT * s[0]:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from eegrasp import rotations, validate
-from eegrasp.constants import GRAVITY, ROTATION_TOL
+from eegrasp.constants import GRAVITY, MAX_FRICTION, ROTATION_TOL
 from eegrasp.errors import InputError
 from eegrasp.objects.superquadric import Superquadric
 from eegrasp.textfile import load_yaml
@@ -31,6 +31,11 @@ LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
 CONVENTION_ALIASES = {"zyz": "ZYZ", "rpy": "xyz"}  # zyz: intrinsic Z-Y'-Z'' (IIT); rpy: URDF
 STANDARD_GRAVITY = GRAVITY  # m/s² (eegrasp.constants)
+# loads far beyond any hand (a 1,000 t object, 100 g, a MN push) are input errors, not plans whose
+# residuals overflow: 1e154 kg used to end in an internal error (inf in the plan)
+MAX_MASS = 1e6  # kg
+MAX_GRAVITY = 1e3  # m/s² per component
+MAX_WRENCH = 1e6  # N and N·m per component
 TOP_KEYS = (
     "name",
     "superquadric",
@@ -347,6 +352,15 @@ def _explicit_form(src: Path, data: dict[str, Raw], pose_given: bool) -> _Geomet
     return _Geometry(a, eps, pos, R, euler, seq, tuple(warnings))
 
 
+def _bounded(src: object, place: str, v: tuple[float, ...], limit: float, unit: str) -> np.ndarray:
+    """`v` as an array, refused when a component's magnitude exceeds `limit` (a load no hand holds)."""
+    for i, x in enumerate(v):
+        if abs(x) > limit:
+            raise InputError.at(src, f"{place}[{i}]", f"{x:g} is out of range",
+                                f"give components of magnitude ≤ {limit:g} ({unit})")
+    return np.array(v)
+
+
 def _loads(src: Path, data: dict[str, Raw]) -> _Loads:
     """`mass` (kg, > 0), `gravity` (3), `wrench` (6) and `friction` (0 < μ ≤ 10), each optional."""
     mass = None
@@ -354,17 +368,23 @@ def _loads(src: Path, data: dict[str, Raw]) -> _Loads:
         mass = validate.number(src, "mass", data["mass"])
         if mass <= 0:
             raise InputError.at(src, "mass", f"mass {mass:g} kg must be > 0", "give the mass in kg or remove it")
+        if mass > MAX_MASS:
+            raise InputError.at(src, "mass", f"mass {mass:g} kg is out of range",
+                                f"give the mass in kg, at most {MAX_MASS:g}, or remove it")
     gravity = np.array([0.0, 0.0, -STANDARD_GRAVITY])
     if "gravity" in data:
-        gravity = np.array(validate.vector(src, "gravity", data["gravity"], 3))
-    wrench = np.array(validate.vector(src, "wrench", data["wrench"], 6)) if "wrench" in data else None
+        gravity = _bounded(src, "gravity", validate.vector(src, "gravity", data["gravity"], 3), MAX_GRAVITY, "m/s²")
+    wrench = None
+    if "wrench" in data:
+        wrench = _bounded(src, "wrench", validate.vector(src, "wrench", data["wrench"], 6), MAX_WRENCH, "N, N·m")
     friction = None
     warnings: list[str] = []
     if "friction" in data:
         friction = validate.number(src, "friction", data["friction"])
-        if not 0 < friction <= 10:
+        if not 0 < friction <= MAX_FRICTION:
             raise InputError.at(src, "friction", f"μ = {friction:g} is out of range",
-                                "give the pad–object friction coefficient, 0 < μ ≤ 10 (rubber on steel: 0.5)")
+                                f"give the pad–object friction coefficient, 0 < μ ≤ {MAX_FRICTION:g} (rubber on "
+                                "steel: 0.5)")
         warnings.append(f"{src}: friction μ = {friction:g} (the object's) replaces the profile's finger friction")
     return _Loads(mass, gravity, wrench, friction, tuple(warnings))
 

@@ -29,6 +29,9 @@ if TYPE_CHECKING:
     from eegrasp.objects.superquadric import Superquadric
 
 CLEARANCE = 0.0005  # m: default tolerance of the whole-hand rule
+# m: the least tolerance that lets a finger's own touching links pass (a first touch lies within
+# touch.TOUCH_TOL = 1e-8 m of the surface, either side): 100 times that
+MIN_CLEARANCE = 1e-6
 
 _CACHE: dict[int, tuple[Hand, Geometry]] = {}
 

@@ -29,7 +29,7 @@ from eegrasp.planner.choices import (
     ContactPoint,
     PlanStatus,
 )
-from eegrasp.planner.clearance import CLEARANCE, clearance_reason, penetrations
+from eegrasp.planner.clearance import CLEARANCE, MIN_CLEARANCE, clearance_reason, penetrations
 from eegrasp.planner.closure import metric
 from eegrasp.planner.decompose import Decomposition, decompose_many
 from eegrasp.planner.forces import ForceInput, ForceSolution, ForceSolver, torque_bounds
@@ -194,8 +194,10 @@ def check_settings(settings: PlanSettings) -> None:
     if settings.contact_point not in CONTACT_POINTS:
         raise InputError.at("--contact-point", None, f"unknown contact point {settings.contact_point!r}",
                             "use pad (first touch of the collision geometry) or frame (the paper's point)")
-    if not (np.isfinite(settings.clearance) and settings.clearance >= 0):
-        raise InputError.at("--clearance", None, f"clearance {settings.clearance * 1e3:g} mm", "use a length ≥ 0")
+    if not (np.isfinite(settings.clearance) and settings.clearance >= MIN_CLEARANCE):
+        raise InputError.at("--clearance", None, f"clearance {settings.clearance * 1e3:g} mm would reject the "
+                            "fingers' own touching links (a touch is found to within 1e-05 mm of the surface)",
+                            f"use a length ≥ {MIN_CLEARANCE * 1e3:g} mm (default {CLEARANCE * 1e3:g})")
     if not 2 <= settings.samples <= MAX_SAMPLES:
         raise InputError.at("--samples", None, f"{settings.samples} samples",
                             f"use 2 to {MAX_SAMPLES} (paper: 120)")
@@ -217,14 +219,22 @@ def check_hand(hand: Hand, settings: PlanSettings, source: object) -> None:
     k = hand.data.stiffness
     if k is None or np.shape(k) != (hand.n_actuators,) or not np.all(np.asarray(k, float) > 0):
         raise InputError.at(source, "stiffness", "the planner needs one positive stiffness per actuator",
-                            "add `stiffness: [...]` (N·m/rad, one per motor) to the profile")
+                            "set `stiffness:` (N·m/rad; N/m for a prismatic motor) on each entry of the profile's "
+                            "`actuators:` or once under `defaults:` (`eegrasp init` writes a profile for a URDF)")
     if hand.opposing_finger is None:
         raise InputError.at(source, "opposing_finger", "the profile names no opposing finger",
                             "add `opposing_finger: thumb` (the finger every grasp must use)")
     for f in hand.fingers:
-        if f.friction is None or not f.friction > 0:
+        if f.friction is None:
             raise InputError.at(source, f"fingers.{f.name}.friction", "no friction coefficient",
-                                "add `friction: 0.5` (for every finger, or once for the hand)")
+                                "set `friction: 0.5` on the finger or once under `defaults:` (every finger)")
+        if not f.friction > 0:
+            raise InputError.at(source, f"fingers.{f.name}.friction", f"friction {f.friction:g}: the planner needs "
+                                "friction at the pads", "give a friction coefficient > 0 (rubber on steel: 0.5)")
+        if f.force_limit is not None and f.force_limit < settings.min_normal_force:
+            raise InputError.at(source, f"fingers.{f.name}.force_limit", f"force limit {f.force_limit:g} N is below "
+                                f"the {settings.min_normal_force:g} N normal force that keeps a finger in contact",
+                                f"give force_limit ≥ {settings.min_normal_force:g} N (the pad's safe normal force)")
         if settings.contact_model == "soft" and settings.torsion_friction is None and not (
                 f.torsion_friction is not None and f.torsion_friction >= 0):
             raise InputError.at(source, f"fingers.{f.name}.torsion_friction",
@@ -465,7 +475,7 @@ def _infeasible_reason(pl: Planner, s: PlanSettings, g: _Grasp, c: _Chosen) -> s
         return why
     if need is not None:
         need *= s.safety  # the problem used μ / safety
-        return why + f"; these contacts would need friction μ ≥ {need:.3g} (profile: {min(c.friction):g})"
+        return why + f"; these contacts would need friction μ ≥ {need:.3g} (given: {min(c.friction):g})"
     if len(c.fingers) == 2 and not s.soft:
         return why + ("; more friction alone would not help: two point contacts cannot resist the load's moment"
                       " about the line through them (try --contact-model soft)")

@@ -288,7 +288,10 @@ def validity_reason(regions: tuple[Region, ...], opposing: str) -> str | None:
         return f"{opposing} (the opposing finger) reaches no contact region{why}"
     if len(touching) < 2:
         others = "; ".join(f"{r.finger}: {r.note}" for r in regions if r.empty and r.note)
-        return f"only {touching[0]} reaches the object: a grasp needs two contact regions ({others})"
+        if len(regions) < 2:
+            return f"only {touching[0]} reaches the object: a grasp needs two contact regions (the hand has one finger)"
+        return f"only {touching[0]} reaches the object: a grasp needs two contact regions" + (
+            f" ({others})" if others else "")
     return None
 
 

@@ -163,8 +163,24 @@ def from_document(doc: Raw, hand: Hand, src: str = "<json>") -> PrimitiveSet:
                         empty_types=tuple(empty) if isinstance(empty, list) else ())
 
 
+def _check_limits(pset: PrimitiveSet, hand: Hand, src: str) -> PrimitiveSet:
+    """Refuse a primitive whose stored configuration leaves the hand's actuator limits (an edited or
+    foreign file): the decomposition would command motors where they cannot go."""
+    lo, hi = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
+    tol = 1e-6 * np.maximum(1.0, hi - lo)  # files round what extract wrote exactly
+    for p in pset.available:
+        for st in p.states:
+            out = (st.positions < lo - tol) | (st.positions > hi + tol)
+            if out.any():
+                i = int(np.argmax(out))
+                raise _err(src, f"{p.id}.{hand.actuators[i]}", f"position {st.positions[i]:g} is outside the "
+                           f"actuator's limits [{lo[i]:g}, {hi[i]:g}]", "re-run eegrasp extract on this hand")
+    return pset
+
+
 def load_primitives(path: str | os.PathLike[str], hand: Hand) -> PrimitiveSet:
-    """Read primitives for `hand` from our JSON file or a ROSEE folder (validated, hand order)."""
+    """Read primitives for `hand` from our JSON file or a ROSEE folder (validated, hand order, within the
+    actuator limits)."""
     from eegrasp.hand.files import read_text
     from eegrasp.primitives.rosee import read_rosee_dir
     from eegrasp.textfile import parse_json
@@ -180,8 +196,8 @@ def load_primitives(path: str | os.PathLike[str], hand: Hand) -> PrimitiveSet:
                 raise InputError.at(run_file, None, "malformed JSON: not an object",
                                     "regenerate it with eegrasp extract")
             meta = dict(record)
-        return PrimitiveSet(actuators=tuple(hand.actuators), available=tuple(prims),
-                            fingers=tuple(f.name for f in hand.fingers), meta=meta)
+        return _check_limits(PrimitiveSet(actuators=tuple(hand.actuators), available=tuple(prims),
+                                          fingers=tuple(f.name for f in hand.fingers), meta=meta), hand, str(p))
     text = read_text(p, "primitives file")
     doc = parse_json(text, p, "regenerate it with eegrasp extract")
-    return from_document(doc, hand, str(p))
+    return _check_limits(from_document(doc, hand, str(p)), hand, str(p))
