@@ -238,3 +238,34 @@ def test_radial_distance_overestimates_true_distance_by_at_most_a_quarter() -> N
     # for an ellipsoid along the axes it is exact
     e = sq([0.03, 0.02, 0.04], [1.0, 1.0])
     np.testing.assert_allclose(e.radial_distance(np.array([[0.035, 0, 0], [0, 0, -0.041]])), [0.005, 0.001])
+
+
+@pytest.mark.parametrize("eps", [(3.0, 3.0), (2.5, 1.0), (1.0, 2.6), (2.0, 2.0)])
+def test_non_convex_support_is_the_grid_maximum_from_its_hull(eps: tuple[float, float]) -> None:
+    """ε > 2: h(u) is the max of u·x over the dense 181 × 361 surface grid. It is now taken over that
+    grid's convex hull, in bounded chunks (one N × 65,341 product took 7.4 GB in `eegrasp plan`)."""
+    sq = Superquadric(np.array([0.03, 0.02, 0.04]), np.array(eps), np.array([0.0, 0.0, 0.2]), np.eye(3))
+    u = np.random.default_rng(1).normal(size=(700, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    grid = sq.surface_object(*np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 181),
+                                          np.linspace(-np.pi, np.pi, 361), indexing="ij"))
+    brute = (u @ grid.T).max(axis=1)
+    assert np.allclose(sq.support(u), brute, rtol=0, atol=1e-15)
+    sp = sq.support_point_object(u)
+    assert np.allclose(np.einsum("ij,ij->i", u, sp), brute, rtol=0, atol=1e-15)
+
+
+def test_non_convex_support_memory_is_bounded() -> None:
+    import tracemalloc
+
+    sq = Superquadric(np.array([0.03, 0.03, 0.03]), np.array([3.0, 3.0]), np.zeros(3), np.eye(3))
+    u = np.random.default_rng(2).normal(size=(2000, 3))
+    sq.support(u[:1])  # the shape's grid hull, once
+    tracemalloc.start()
+    try:
+        sq.support(u)
+        sq.support_point_object(u)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 50e6, peak  # was 2000 × 65,341 doubles at once: 1 GB

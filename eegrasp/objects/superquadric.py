@@ -206,12 +206,8 @@ class Superquadric:
         u = np.atleast_2d(np.asarray(u_palm, dtype=float)) @ self.rotation  # object-frame directions
         e1, e2 = (float(v) for v in self.eps)
         if e1 > 2.0 or e2 > 2.0:
-            pts = self.surface_object(
-                *np.meshgrid(
-                    np.linspace(-np.pi / 2, np.pi / 2, 181), np.linspace(-np.pi, np.pi, 361), indexing="ij"
-                )
-            )
-            return (u @ pts.T).max(axis=1)
+            pts = _grid_hull(self)
+            return np.concatenate([(u[k:k + _ROWS] @ pts.T).max(axis=1) for k in range(0, len(u), _ROWS)])
         au = np.abs(u) * self.a
         ps = 1.0 / (1.0 - e2 / 2.0) if e2 < 2.0 else np.inf  # p* for p = 2/ε2
         qs = 1.0 / (1.0 - e1 / 2.0) if e1 < 2.0 else np.inf
@@ -230,9 +226,8 @@ class Superquadric:
         u = np.atleast_2d(np.asarray(u_obj, dtype=float))
         e1, e2 = (float(v) for v in self.eps)
         if e1 >= 2.0 or e2 >= 2.0:
-            pts = self.surface_object(*np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 181),
-                                                   np.linspace(-np.pi, np.pi, 361), indexing="ij"))
-            return pts[np.argmax(u @ pts.T, axis=1)]
+            pts = _grid_hull(self)
+            return pts[np.concatenate([np.argmax(u[k:k + _ROWS] @ pts.T, axis=1) for k in range(0, len(u), _ROWS)])]
         v = u * self.a
         p2, p1 = 2.0 - e2, 2.0 - e1
         rho = _pnorm(np.abs(v[:, 0]), np.abs(v[:, 1]), 2.0 / p2)
@@ -274,6 +269,29 @@ class Superquadric:
             f"Superquadric(name={self.name!r}, a={np.round(self.a, 6).tolist()}, "
             f"eps={np.round(self.eps, 6).tolist()}, position={np.round(self.position, 6).tolist()})"
         )
+
+
+_ROWS = 256  # directions per product against the grid hull: bounded memory (was N × 65,341 in one go: 7.4 GB)
+_HULLS: dict[tuple[float, ...], np.ndarray] = {}
+
+
+def _grid_hull(sq: Superquadric) -> np.ndarray:
+    """The vertices (object frame, in grid order) of the convex hull of a dense parametric grid of the
+    surface (181 × 361): where every linear function's max over the grid lies, so the support of a
+    non-convex superquadric (ε ≥ 2) is exact over the grid at a fraction of its points. Per shape, once."""
+    key = (*map(float, sq.a), *map(float, sq.eps))
+    hit = _HULLS.get(key)
+    if hit is not None:
+        return hit
+    from scipy.spatial import ConvexHull  # lazy: only non-convex exponents come here
+
+    pts = sq.surface_object(*np.meshgrid(np.linspace(-np.pi / 2, np.pi / 2, 181),
+                                         np.linspace(-np.pi, np.pi, 361), indexing="ij"))
+    hull = pts[np.unique(ConvexHull(pts).vertices)]
+    if len(_HULLS) >= 16:
+        _HULLS.clear()
+    _HULLS[key] = hull
+    return hull
 
 
 def _pnorm(x: np.ndarray, y: np.ndarray, p: float) -> np.ndarray:
