@@ -24,6 +24,7 @@ from click import exceptions as click_exc  # noqa: E402  (typer < 0.26 runs on c
 
 from eegrasp.cli import check, dataset, extract, fit, init, plan, search, send, show, simulate  # noqa: E402, F401  (register the commands)
 from eegrasp.cli.app import app  # noqa: E402
+from eegrasp.cli.stdio import GuardedStdout, StdoutClosed, StdoutError, silence_stdout  # noqa: E402
 from eegrasp.errors import EegraspError  # noqa: E402
 
 __all__ = ["app", "main"]
@@ -57,38 +58,57 @@ def main() -> None:
 
     sys.argv[1:] = dataset.expand_argv(sys.argv[1:])  # --hands H1 H2 … --objects O1 O2 …
     warnings.showwarning = _one_line_warning
+    stdout = sys.stdout
+    sys.stdout = GuardedStdout(stdout)  # type: ignore[assignment]  # a TextIO in all but name
     try:
-        rv = app(prog_name="eegrasp", standalone_mode=False)
+        code = _run()
+    finally:
+        sys.stdout = stdout
+    sys.exit(code)
+
+
+def _run() -> int:
+    """The app, its last stdout flush included, with every failure as one stderr line; the exit code."""
+    try:
+        try:
+            rv = app(prog_name="eegrasp", standalone_mode=False)
+        finally:
+            sys.stdout.flush()  # inside: a closed reader or a full disk is reported here, not at exit
+    except StdoutClosed:  # the reader took what it wanted (… | head -1)
+        silence_stdout()
+        return 0
+    except StdoutError as exc:
+        silence_stdout()
+        sys.stderr.write(f"eegrasp: error: {exc.message}\n")
+        return exc.exit_code
     except click_exc.NoArgsIsHelpError as exc:
         exc.show()
-        sys.exit(2)
+        return 2
     except click_exc.UsageError as exc:
         sys.stderr.write(f"eegrasp: error: {_usage_line(exc)}\n")
-        sys.exit(2)
+        return 2
     except click_exc.ClickException as exc:
         sys.stderr.write(f"eegrasp: error: {' '.join(exc.format_message().split())}\n")
-        sys.exit(exc.exit_code)
+        return exc.exit_code
     except typer.Abort:
         sys.stderr.write("eegrasp: interrupted\n")
-        sys.exit(130)
+        return 130
     except EegraspError as exc:
         sys.stderr.write(f"eegrasp: error: {exc.message}\n")
-        sys.exit(exc.exit_code)
+        return exc.exit_code
     except KeyboardInterrupt:
         sys.stderr.write("eegrasp: interrupted\n")
-        sys.exit(130)
+        return 130
     except RecursionError:
         sys.stderr.write("eegrasp: error: input nested too deeply (fix: flatten the document)\n")
-        sys.exit(2)
+        return 2
     except Exception as exc:  # a bug: one clear line, the traceback only on request
-        import os
-
         if os.environ.get("EEGRASP_DEBUG"):
             raise
         sys.stderr.write(f"eegrasp: internal error: {type(exc).__name__}: {exc} "
                          "(a bug; rerun with EEGRASP_DEBUG=1 for the traceback and report it)\n")
-        sys.exit(1)
+        return 1
     code = rv if isinstance(rv, int) else 0
     if code == 130:  # typer turns a KeyboardInterrupt inside a command into Exit(130) without a word
         sys.stderr.write("eegrasp: interrupted\n")
-    sys.exit(code)
+    return code
