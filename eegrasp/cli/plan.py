@@ -100,7 +100,7 @@ def plan(
     current_cap: Annotated[str | None, typer.Option(
         help='Also write `current_cap_mA`: "MA" for every motor or "MA,MA,…" (0 = the device max).')] = None,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
-    output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically).")] = None,
+    output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically; - is stdout).")] = None,
     show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
                     ] = None,
     srdf: SrdfOpt = None,
@@ -111,20 +111,21 @@ def plan(
     import numpy as np
 
     from eegrasp.objects.io import parse_pose
-    from eegrasp.outputs import check_output as check_output_path
-    from eegrasp.outputs import write_output
+    from eegrasp.outputs import check_outputs, write_output
     from eegrasp.plan import check_trajectory_speed, with_send_inputs
     from eegrasp.planner.pipeline import PlanSettings
 
     settings = PlanSettings(samples=samples, gap=gap * 1e-3, cone_edges=cone_edges, seed=seed, **_choices(
         contact_method, contact_model, contact_point), torsion_friction=torsion_friction,
         require_force_closure=require_force_closure, clearance=clearance * 1e-3, friction_safety=friction_safety)
-    out_path = check_output_path(output, "-o") if output is not None else None
+    if output == "-":  # as send and simulate read `-`: standard output
+        output = None
+    out_path = check_outputs((output, "-o"), (show, "--show"))[0]  # one file given twice is refused
     caps = parse_caps(current_cap) if current_cap is not None else None
     if trajectory_speed is not None:
         check_trajectory_speed(trajectory_speed)
     if show is not None:
-        check_output(show)
+        check_output(show, "--show")
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
     new_pose = parse_pose(pose) if pose is not None else None
     value, hand = _plan_files(profile, obj, settings, _Inputs(explicit, new_pose, parse_packages(package), srdf,

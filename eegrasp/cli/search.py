@@ -58,9 +58,15 @@ def _space(approach: str | None, cone: float | None, near: str | None) -> Space:
             raise InputError.at("--near", repr(near), "cannot be combined with --approach/--approach-cone",
                                 "use --near (around the file's pose) or an approach cone, not both")
         mm, deg = parse_numbers("--near", near, 2, '"MM,DEG", e.g. "5,10"')
+        if mm == 0 and deg == 0:
+            raise InputError.at("--near", repr(near), "a range of 0 mm and 0 deg holds only the file's pose",
+                                "give a range, e.g. --near 5,10, or plan that pose with eegrasp plan")
         return Space(near=(mm * 1e-3, math.radians(deg)))
     if approach is None and cone is None:
         return Space()
+    if cone is None:  # a direction alone
+        raise InputError.at("--approach", repr(approach), "a direction without a cone around it",
+                            "add --approach-cone DEG (e.g. 30: approaches within 30° of it)")
     if approach is not None:
         d = np.array(parse_numbers("--approach", approach, 3, '"X,Y,Z" (object frame), e.g. "0,0,-1"', nonneg=False))
         if not np.linalg.norm(d) > 0:
@@ -68,7 +74,7 @@ def _space(approach: str | None, cone: float | None, near: str | None) -> Space:
         d = d / np.linalg.norm(d)
     else:  # around the approach the object file's pose already has: the palm axis in the object frame
         d = None
-    return Space(cone=math.radians(cone if cone is not None else 180.0), direction=d)
+    return Space(cone=math.radians(cone), direction=d)
 
 
 Opt = typer.Option
@@ -82,7 +88,8 @@ def search(
     time_s: Annotated[float | None, Opt("--time", help="Search for this many seconds instead of a budget.")] = None,
     top: Annotated[int, Opt(help="Grasps to print, best first (any K ≤ 10: the first K of the default 10).")] = 10,
     seed: Annotated[int, Opt(help="Seed of every random choice.")] = 0,
-    approach: Annotated[str | None, Opt(help='Approach "X,Y,Z", object frame (the hand moves along it).')] = None,
+    approach: Annotated[str | None, Opt(help='Approach "X,Y,Z", object frame (the hand moves along it); '
+                                                     'with --approach-cone.')] = None,
     approach_cone: Annotated[float | None, Opt(help="Half-angle (deg) around --approach (default: the file pose's).")
                              ] = None,
     near: Annotated[str | None, Opt(help='Search only within "MM,DEG" of the object file\'s pose.')] = None,
@@ -102,7 +109,7 @@ def search(
     torsion_friction: Annotated[float | None, Opt(help="Soft-finger γ in m (default: the profile's).")] = None,
     primitives: Annotated[Path | None, Opt(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")
                           ] = None,
-    output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically).")] = None,
+    output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically; - is stdout).")] = None,
     show: Annotated[Path | None, Opt("--show", help="Also draw the result: OUT.html (a gallery) or OUT.png.")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
@@ -138,9 +145,11 @@ def run_search(*, profile: Path, obj: Path, settings: SearchSettings, validate: 
     from eegrasp.search.files import load_hand_inputs, search_files
     from eegrasp.search.output import jsonl, summary_document
 
-    out_path, summary_path = check_outputs((output, "-o"), (summary, "--summary"))  # before any work
-    if show is not None:
-        check_output(show)
+    if output is not None and str(output) == "-":  # as send and simulate read `-`: standard output
+        output = None
+    out_path, summary_path, _ = check_outputs((output, "-o"), (summary, "--summary"), (show, "--show"))
+    if show is not None:  # before any work, as the other outputs
+        check_output(show, "--show")
     if validate:
         _require_sim()
     inputs = load_hand_inputs(profile, settings.plan, primitives, srdf, packages, trust_xacro)

@@ -17,8 +17,8 @@ ViewOpt = Annotated[str, typer.Option("--view", help="Camera: front | side | top
 SizeOpt = Annotated[str, typer.Option("--size", help="Picture size WxH in pixels (PNG).")]
 
 
-def check_output(output: Path) -> None:
-    """The output's type and folder, checked before any work (exit 2, nothing written)."""
+def check_output(output: Path, option: str = "-o") -> None:
+    """The output's type and folder, checked before any work (exit 2, nothing written); errors name `option`."""
     from eegrasp.outputs import check_output as check_output_path
     from eegrasp.show.run import output_format
 
@@ -27,7 +27,7 @@ def check_output(output: Path) -> None:
 
         os.environ.setdefault("MUJOCO_GL", "egl")
         os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
-    check_output_path(output, "-o")  # the shared rules: folder exists and is writable, not a directory, …
+    check_output_path(output, option)  # the shared rules: folder exists and is writable, not a directory, …
 
 
 def write_show(input_path: Path, output: Path, view: str, size: str, posture: str | None, hide: list[str] | None,

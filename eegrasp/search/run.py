@@ -151,8 +151,9 @@ class _Run:
         self.s = settings
         self.t0 = time.perf_counter()
         self.times = dict.fromkeys(("hand_cache", "candidates", "screen", "plan", "robust"), 0.0)
-        self.rejected = dict.fromkeys((*SCREEN_REASON_NAMES, *PLAN_REASONS, "shallower_standoff"), 0)
+        self.rejected = dict.fromkeys((*SCREEN_REASON_NAMES, *PLAN_REASONS, "shallower_standoff", "time_limit"), 0)
         self.tried = 0
+        self.screen_passed = 0
         self.planned = 0
         self.perturbed = 0  # grasps re-planned under pose perturbations
         self.found: dict[int, tuple[PlanResult, np.ndarray, np.ndarray, int, float]] = {}
@@ -194,6 +195,7 @@ def _screen_and_plan(run: _Run, ctx: Context, pool: Pool, cand: Candidates,
     t = time.perf_counter()
     sc = screen_block(ctx, cand)
     run.tried += len(cand)
+    run.screen_passed += int(np.count_nonzero(sc.code == 0))
     for code, name in SCREEN_REASONS.items():
         run.rejected[name] += int(np.count_nonzero(sc.code == code))
     chosen = deepest_per_approach(cand, sc.code == 0, run.s.per_approach)
@@ -214,7 +216,9 @@ def _plan_chosen(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) ->
     jobs = [(cand.index[chosen[k:k + n]], cand.rotation[chosen[k:k + n]], cand.position[chosen[k:k + n]])
             for k in range(0, len(chosen), n)]
     where = {int(cand.index[j]): j for j in chosen}
+    left = len(chosen)
     for batch in pool.map(plan_many, jobs):
+        left -= len(batch)
         for i, cat, res in batch:
             run.planned += 1
             if cat != GRASP or res is None:  # plan_many keeps the result of grasps only
@@ -224,6 +228,9 @@ def _plan_chosen(run: _Run, pool: Pool, cand: Candidates, chosen: np.ndarray) ->
             run.found[i] = (res, cand.rotation[j], cand.position[j], int(cand.approach[j]), float(cand.depth[j]))
             if run.first_fc is None:
                 run.first_fc = time.perf_counter() - run.t0
+        if run.out_of_time():  # --time: the rest passed the screen but is not planned
+            break
+    run.rejected["time_limit"] += left
 
 
 def _plan_deferred(run: _Run, pool: Pool, deferred: list[Candidates]) -> None:
@@ -231,7 +238,8 @@ def _plan_deferred(run: _Run, pool: Pool, deferred: list[Candidates]) -> None:
     t = time.perf_counter()
     for cand in deferred:
         if run.out_of_time():
-            break
+            run.rejected["time_limit"] += len(cand)
+            continue
         _plan_chosen(run, pool, cand, np.arange(len(cand)))
     run.lap("plan", t)
 
@@ -306,6 +314,8 @@ def search(hand: Hand, columns: tuple[PrimitiveColumn, ...], sq: Superquadric, w
                 break
             deferred: list[Candidates] | None = [] if lo == 0 else None
             for piece in _pieces(cand, first=lo == 0):
+                if run.out_of_time():  # --time: the first block's later pieces are not screened
+                    break
                 _screen_and_plan(run, ctx, pool, piece, deferred)
             _plan_deferred(run, pool, deferred or [])
             if progress is not None:
@@ -320,7 +330,7 @@ def _summary(run: _Run, grasps: list[Grasp]) -> JsonObject:
     s = run.s
     out: JsonObject = {
         "candidates": run.tried,
-        "screen_passed": run.tried - sum(run.rejected[k] for k in SCREEN_REASON_NAMES),
+        "screen_passed": run.screen_passed,
         "planned": run.planned,
         "rejected": dict(run.rejected),
         "grasps_found": len(run.found),

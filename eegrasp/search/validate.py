@@ -37,7 +37,9 @@ def validate_documents(docs: list[JsonObject], profile: Path, srdf: Path | None,
     summary["validation"] = {"validated": len(docs), "held": held,
                              "held_fraction": round(held / len(docs), 4) if docs else None,
                              "order": "held grasps first, then the rest; each group in robust rank order"}
-    summary["time_s"]["validate"] = round(time.perf_counter() - t, 4)
+    times = summary["time_s"]
+    times["validate"] = round(time.perf_counter() - t, 4)
+    times["total"] = round(times["total"] + times["validate"], 4)  # the whole command's time, as printed
 
 
 def verdict(report: JsonObject) -> JsonObject:
