@@ -59,7 +59,7 @@ def main() -> None:
     sys.argv[1:] = dataset.expand_argv(sys.argv[1:])  # --hands H1 H2 … --objects O1 O2 …
     warnings.showwarning = _one_line_warning
     stdout = sys.stdout
-    sys.stdout = GuardedStdout(stdout)  # type: ignore[assignment]  # a TextIO in all but name
+    sys.stdout = GuardedStdout(stdout)  # a TextIO in all but name (writes, flushes; the rest delegated)
     try:
         code = _run()
     finally:

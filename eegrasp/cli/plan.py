@@ -100,7 +100,8 @@ def plan(
     current_cap: Annotated[str | None, typer.Option(
         help='Also write `current_cap_mA`: "MA" for every motor or "MA,MA,…" (0 = the device max).')] = None,
     timing: Annotated[bool, typer.Option(help="Record timing_ms (--no-timing: zeros, byte-identical output).")] = True,
-    output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically; - is stdout).")] = None,
+    output: Annotated[str | None, typer.Option("--output", "-o", help="Write the plan here (atomically; - is stdout).")
+                      ] = None,
     show: Annotated[Path | None, typer.Option("--show", help="Also draw the plan: OUT.html or OUT.png (eegrasp show).")
                     ] = None,
     srdf: SrdfOpt = None,

@@ -109,7 +109,8 @@ def search(
     torsion_friction: Annotated[float | None, Opt(help="Soft-finger γ in m (default: the profile's).")] = None,
     primitives: Annotated[Path | None, Opt(help="Primitives: eegrasp JSON or a ROSEE folder (default: extract).")
                           ] = None,
-    output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically; - is stdout).")] = None,
+    output: Annotated[Path | None, Opt("--output", "-o", help="Write the JSON Lines here (atomically; - is stdout).")
+                      ] = None,
     show: Annotated[Path | None, Opt("--show", help="Also draw the result: OUT.html (a gallery) or OUT.png.")] = None,
     srdf: SrdfOpt = None,
     package: PackageOpt = None,
