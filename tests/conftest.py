@@ -30,6 +30,15 @@ def rosee() -> Path:
     return rosee_or_skip()
 
 
+def sigint_default() -> None:
+    """`preexec_fn` for a child that a test interrupts with SIGINT: Ctrl-C at its default. A shell starts
+    background jobs (`pytest … &`, `nohup`) with SIGINT ignored, children inherit that, and Python then
+    never raises KeyboardInterrupt — the interrupt tests would fail for how pytest was started."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_cli(*args: str, input: str | bytes | None = None, timeout: float = 120, cwd: Path | None = None):
     """Run `python -m eegrasp ARGS` in a subprocess and return the CompletedProcess (text mode)."""
     env = dict(os.environ)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import OBJECTS, PROFILES, REPO, run_cli
+from tests.conftest import OBJECTS, PROFILES, REPO, run_cli, sigint_default
 
 pa = pytest.importorskip("pyarrow", reason="pyarrow is needed for datasets (pip install 'eegrasp-planner[dataset]')")
 
@@ -165,7 +165,8 @@ def test_a_killed_driver_resumes_to_the_clean_result(tmp_path, sig, clean_run) -
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     args = [sys.executable, "-m", "eegrasp", "dataset", "--hands", GRIPPER, "--objects", *objs, "-o", str(out),
             *FAST, *many]
-    proc = subprocess.Popen(args, env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(args, env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=sigint_default)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:  # kill once at least one job is recorded
         try:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import REPO, run_cli
+from tests.conftest import REPO, run_cli, sigint_default
 from tests.driver_helpers import PLAN, assert_complete_log, device_rx, env, inproc_emulator, tx
 
 pytestmark = pytest.mark.timeout(60)
@@ -64,7 +64,7 @@ def test_ctrl_c_in_any_command_is_one_line_exit_130(tmp_path: Path) -> None:
     proc = subprocess.Popen(
         [sys.executable, "-m", "eegrasp", "extract", str(REPO / "profiles" / "heri_ii.yaml"), "--quiet", "-o", str(out),
          "--samples-tight", "200000", "--samples-loose", "200000", "--samples-multi", "200000"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=tmp_path,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(), cwd=tmp_path, preexec_fn=sigint_default,
     )
     time.sleep(2.5)  # inside the hand loading or the sampling
     proc.send_signal(signal.SIGINT)
