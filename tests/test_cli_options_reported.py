@@ -75,6 +75,12 @@ def test_a_reader_that_closes_early_ends_the_command_quietly(args: list[str]) ->
     assert b"error" not in r.stderr and b"Exception" not in r.stderr and b"Traceback" not in r.stderr
 
 
+def test_search_still_says_what_it_found_when_the_reader_closes_early() -> None:
+    r = _closed_reader(["search", HAND, OBJ, "--budget", "20"])
+    lines = r.stderr.decode().splitlines()
+    assert r.returncode == 0 and len(lines) == 1 and lines[0].startswith("eegrasp: search: 20 candidates"), lines
+
+
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this system")
 def test_a_full_stdout_is_one_line_exit_2() -> None:
     """`> /dev/full` was reported as an internal error (exit 1)."""

@@ -142,6 +142,7 @@ def run_search(*, profile: Path, obj: Path, settings: SearchSettings, validate: 
                primitives: Path | None, output: Path | None, srdf: Path | None, packages: dict[str, Path],
                trust_xacro: bool = False, show: Path | None = None) -> None:
     """Check the outputs, search the files (search/files.py), write and print."""
+    from eegrasp.cli.stdio import StdoutClosed
     from eegrasp.outputs import check_outputs, write_outputs
     from eegrasp.search.files import load_hand_inputs, search_files
     from eegrasp.search.output import jsonl, summary_document
@@ -161,11 +162,17 @@ def run_search(*, profile: Path, obj: Path, settings: SearchSettings, validate: 
         files.append((summary_path, summary_document(found.result.summary, found.hand, found.spec, settings,
                                                      settings.workers)))
     write_outputs(files)  # all or none
+    closing = _closing_line(found.result.summary) + "\n"
     if out_path is None:
-        sys.stdout.write(text)
+        try:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        except StdoutClosed:  # the reader took only the first lines (… | head -1): the people's line still comes
+            sys.stderr.write(closing)
+            raise
     if show is not None:
         draw_search(text, found.hand, profile, show)
-    sys.stderr.write(_closing_line(found.result.summary) + "\n")
+    sys.stderr.write(closing)
 
 
 def _with_progress(call: Callable[[Progress | None], R]) -> R:
