@@ -133,7 +133,8 @@ class HandSpec:
     fingers_file: object
     actuators: list[ActuatorSpec] | None = None
     actuators_file: object = None
-    # a profile's `defaults:` for actuators: every actuated joint's data when no `actuators:` list is given
+    # a profile's `defaults:` for actuators: each listed actuator's unset values, or every actuated joint's
+    # data when no `actuators:` list is given
     actuator_defaults: ActuatorSpec | None = None
     opposing_finger: str | None = None
     opposing_place: str = "opposing_finger"
@@ -456,12 +457,19 @@ def _per_actuator(spec: HandSpec, attr: str) -> np.ndarray | None:
     return np.array(vals, dtype=float)
 
 
+_ACTUATOR_DATA = ("stiffness", "torque_limit", "torque_peak", "max_current_ma")
+
+
 def _with_default_actuators(spec: HandSpec, order: list[str]) -> HandSpec:
-    """`spec` with one entry per actuator from the profile's defaults when it lists no actuators itself."""
+    """`spec` with the profile's defaults in every actuator value it leaves unset — one entry per actuated
+    joint (motor order) when it lists no actuators itself."""
     d = spec.actuator_defaults
-    if spec.actuators or d is None:
+    if d is None:
         return spec
-    acts = [dataclasses.replace(d, name=n) for n in order]
+    if not spec.actuators:
+        return dataclasses.replace(spec, actuators=[dataclasses.replace(d, name=n) for n in order])
+    acts = [dataclasses.replace(a, **{k: getattr(d, k) for k in _ACTUATOR_DATA if getattr(a, k) is None})
+            for a in spec.actuators]
     return dataclasses.replace(spec, actuators=acts)
 
 

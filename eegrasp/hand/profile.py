@@ -425,13 +425,10 @@ def profile_spec(prof: Profile, file: Path) -> HandSpec:
         ))
     actuators = None
     if prof.actuators is not None:
-        actuators = [ActuatorSpec(
-            name=a.name, place=f"actuators[{i}] ({a.name})",
-            stiffness=a.stiffness if a.stiffness is not None else d.stiffness,
-            torque_limit=a.torque_limit if a.torque_limit is not None else d.torque_limit,
-            torque_peak=a.torque_peak if a.torque_peak is not None else d.torque_peak,
-            max_current_ma=a.max_current_ma if a.max_current_ma is not None else d.max_current_ma,
-        ) for i, a in enumerate(prof.actuators)]
+        actuators = [ActuatorSpec(name=a.name, place=f"actuators[{i}] ({a.name})", stiffness=a.stiffness,
+                                  torque_limit=a.torque_limit, torque_peak=a.torque_peak,
+                                  max_current_ma=a.max_current_ma) for i, a in enumerate(prof.actuators)]
+    # filled into every actuator's unset values when the hand is built (hand/build.py)
     defaults = ActuatorSpec(name="", place="defaults", stiffness=d.stiffness, torque_limit=d.torque_limit,
                             torque_peak=d.torque_peak, max_current_ma=d.max_current_ma)
     return HandSpec(fingers=fingers, fingers_file=file, actuators=actuators, actuators_file=file,
