@@ -11,7 +11,7 @@ import typer
 
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, hand_columns, parse_packages
-from eegrasp.cli.show import check_output, draw_plan
+from eegrasp.cli.show import check_format, draw_plan
 from eegrasp.errors import InputError
 
 if TYPE_CHECKING:
@@ -47,13 +47,10 @@ def parse_wrench(text: str) -> list[float]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 6:
         raise InputError.at("--wrench", repr(text), f"expected 6 numbers, got {len(parts)}", fix)
-    from eegrasp.objects.io import MAX_WRENCH
+    from eegrasp.objects.io import MAX_WRENCH, bounded_components
 
-    w = list(validate.vector("--wrench", repr(text), parts, 6, text=True, fix=fix))
-    if max(abs(x) for x in w) > MAX_WRENCH:
-        raise InputError.at("--wrench", repr(text), "a component is out of range",
-                            f"give components of magnitude ≤ {MAX_WRENCH:g} (N, N·m)")
-    return w
+    w = validate.vector("--wrench", repr(text), parts, 6, text=True, fix=fix)
+    return bounded_components("--wrench", repr(text), w, MAX_WRENCH, "N, N·m").tolist()  # as an object file's
 
 
 def parse_caps(text: str) -> list[float]:
@@ -126,7 +123,7 @@ def plan(
     if trajectory_speed is not None:
         check_trajectory_speed(trajectory_speed)
     if show is not None:
-        check_output(show, "--show")
+        check_format(show)
     explicit = np.array(parse_wrench(wrench)) if wrench is not None else None
     new_pose = parse_pose(pose) if pose is not None else None
     value, hand = _plan_files(profile, obj, settings, _Inputs(explicit, new_pose, parse_packages(package), srdf,

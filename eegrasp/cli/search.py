@@ -13,7 +13,7 @@ import typer
 from eegrasp.cli.app import app
 from eegrasp.cli.common import PackageOpt, SrdfOpt, TrustXacroOpt, parse_packages
 from eegrasp.cli.plan import ClearanceOpt, ContactPointOpt, FrictionSafetyOpt
-from eegrasp.cli.show import check_output, draw_search
+from eegrasp.cli.show import check_format, draw_search
 from eegrasp.constants import SEARCH_FRICTION_SAFETY
 from eegrasp.errors import InputError
 
@@ -151,7 +151,7 @@ def run_search(*, profile: Path, obj: Path, settings: SearchSettings, validate: 
         output = None
     out_path, summary_path, _ = check_outputs((output, "-o"), (summary, "--summary"), (show, "--show"))
     if show is not None:  # before any work, as the other outputs
-        check_output(show, "--show")
+        check_format(show)
     if validate:
         _require_sim()
     inputs = load_hand_inputs(profile, settings.plan, primitives, srdf, packages, trust_xacro)

@@ -17,9 +17,17 @@ ViewOpt = Annotated[str, typer.Option("--view", help="Camera: front | side | top
 SizeOpt = Annotated[str, typer.Option("--size", help="Picture size WxH in pixels (PNG).")]
 
 
-def check_output(output: Path, option: str = "-o") -> None:
-    """The output's type and folder, checked before any work (exit 2, nothing written); errors name `option`."""
+def check_output(output: Path) -> None:
+    """The output's type and folder, checked before any work (exit 2, nothing written)."""
     from eegrasp.outputs import check_output as check_output_path
+
+    check_format(output)
+    check_output_path(output, "-o")  # the shared rules: folder exists and is writable, not a directory, …
+
+
+def check_format(output: Path) -> None:
+    """The picture's type (HTML or PNG: exit 2 otherwise); for a PNG, MuJoCo's headless GL chosen now.
+    `plan --show` / `search --show` check the path itself with their other outputs (outputs.check_outputs)."""
     from eegrasp.show.run import output_format
 
     if output_format(output) == "png":
@@ -27,7 +35,6 @@ def check_output(output: Path, option: str = "-o") -> None:
 
         os.environ.setdefault("MUJOCO_GL", "egl")
         os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
-    check_output_path(output, option)  # the shared rules: folder exists and is writable, not a directory, …
 
 
 def write_show(input_path: Path, output: Path, view: str, size: str, posture: str | None, hide: list[str] | None,

@@ -352,7 +352,7 @@ def _explicit_form(src: Path, data: dict[str, Raw], pose_given: bool) -> _Geomet
     return _Geometry(a, eps, pos, R, euler, seq, tuple(warnings))
 
 
-def _bounded(src: object, place: str, v: tuple[float, ...], limit: float, unit: str) -> np.ndarray:
+def bounded_components(src: object, place: str, v: tuple[float, ...], limit: float, unit: str) -> np.ndarray:
     """`v` as an array, refused when a component's magnitude exceeds `limit` (a load no hand holds)."""
     for i, x in enumerate(v):
         if abs(x) > limit:
@@ -373,10 +373,12 @@ def _loads(src: Path, data: dict[str, Raw]) -> _Loads:
                                 f"give the mass in kg, at most {MAX_MASS:g}, or remove it")
     gravity = np.array([0.0, 0.0, -STANDARD_GRAVITY])
     if "gravity" in data:
-        gravity = _bounded(src, "gravity", validate.vector(src, "gravity", data["gravity"], 3), MAX_GRAVITY, "m/s²")
+        gravity = bounded_components(src, "gravity", validate.vector(src, "gravity", data["gravity"], 3),
+                                     MAX_GRAVITY, "m/s²")
     wrench = None
     if "wrench" in data:
-        wrench = _bounded(src, "wrench", validate.vector(src, "wrench", data["wrench"], 6), MAX_WRENCH, "N, N·m")
+        wrench = bounded_components(src, "wrench", validate.vector(src, "wrench", data["wrench"], 6),
+                                    MAX_WRENCH, "N, N·m")
     friction = None
     warnings: list[str] = []
     if "friction" in data:
