@@ -93,28 +93,28 @@ def test_a_full_stdout_is_one_line_exit_2() -> None:
     assert len(lines) == 1 and "cannot write to standard output" in lines[0], r.stderr
 
 
-def test_summary_counts_add_up_and_count_what_passed_the_screen(tmp_path: Path) -> None:
-    """screen_passed subtracted the planner's collision/miss rejections too (136 reported of 140)."""
+def _consistent_summary(tmp_path: Path, *limit: str) -> dict:
+    """The summary of `search HAND OBJ LIMIT…` (no perturbations), checked: the rejections and the grasps
+    add up to the candidates, and what passed the screen was planned, left as a shallower stand-off or
+    left by the time limit."""
     s = tmp_path / "s.json"
-    r = run_cli("search", HAND, OBJ, "--budget", "300", "--summary", str(s), "--perturbations", "0", "-o",
+    r = run_cli("search", HAND, OBJ, *limit, "--summary", str(s), "--perturbations", "0", "-o",
                 str(tmp_path / "g.jsonl"))
     assert r.returncode == 0, r.stderr
     doc = json.loads(s.read_text())
     rej = doc["rejected"]
     assert sum(rej.values()) + doc["grasps_found"] == doc["candidates"]
     assert doc["screen_passed"] == doc["planned"] + rej["shallower_standoff"] + rej["time_limit"]
-    assert rej["time_limit"] == 0
+    return doc
+
+
+def test_summary_counts_add_up_and_count_what_passed_the_screen(tmp_path: Path) -> None:
+    """screen_passed subtracted the planner's collision/miss rejections too (136 reported of 140)."""
+    assert _consistent_summary(tmp_path, "--budget", "300")["rejected"]["time_limit"] == 0
 
 
 def test_a_time_limit_counts_what_it_left_unplanned(tmp_path: Path) -> None:
     """--time dropped the first block's unplanned stand-offs from every count (768 tried, 720 counted)
     and planned the whole first block whatever the limit."""
-    s = tmp_path / "s.json"
-    r = run_cli("search", HAND, OBJ, "--time", "0.1", "--summary", str(s), "--perturbations", "0", "-o",
-                str(tmp_path / "g.jsonl"))
-    assert r.returncode == 0, r.stderr
-    doc = json.loads(s.read_text())
-    rej = doc["rejected"]
-    assert sum(rej.values()) + doc["grasps_found"] == doc["candidates"]
-    assert doc["screen_passed"] == doc["planned"] + rej["shallower_standoff"] + rej["time_limit"]
+    doc = _consistent_summary(tmp_path, "--time", "0.1")
     assert doc["candidates"] < 768  # the limit is checked within the first block (of 768), not only after it

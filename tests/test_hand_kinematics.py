@@ -4,6 +4,7 @@ table of primitives.md §7, hand-computed distances, and finite differences."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -178,18 +179,23 @@ def test_two_finger_gripper_closes_symmetrically() -> None:
         assert left[1] == pytest.approx(0.045 - s) and right[1] == pytest.approx(-(0.045 - s))
 
 
-def test_profile_referencing_urdf_takes_fingers_from_srdf(tmp_path) -> None:
-    """A YAML profile that points at a URDF: kinematics and fingers from URDF+SRDF, data from YAML."""
+def _heri_reference_profile(tmp_path: Path, data: str) -> Path:
+    """A YAML profile for the reference HERI II URDF + SRDF, with `data` (YAML) after its kinematics."""
     root = rosee_or_skip()
     prof = tmp_path / "heri_ref.yaml"
     prof.write_text(
         f"name: heri_ref\nkinematics:\n  urdf: {root}/configs/urdf/heri_II.urdf\n"
-        f"  srdf: {root}/configs/srdf/heri_II.srdf\n  packages: {{end_effector: {root}}}\n"
-        "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 1.981511, torque_limit: 3.3}\n"
-        "actuators:\n  - {name: motor_finger1}\n  - {name: motor_finger2}\n  - {name: motor_finger3}\n"
-        "  - {name: motor_thumb}\n"
+        f"  srdf: {root}/configs/srdf/heri_II.srdf\n  packages: {{end_effector: {root}}}\n" + data
     )
-    hand = load_hand(prof)
+    return prof
+
+
+def test_profile_referencing_urdf_takes_fingers_from_srdf(tmp_path) -> None:
+    """A YAML profile that points at a URDF: kinematics and fingers from URDF+SRDF, data from YAML."""
+    hand = load_hand(_heri_reference_profile(
+        tmp_path, "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 1.981511, torque_limit: 3.3}\n"
+        "actuators:\n  - {name: motor_finger1}\n  - {name: motor_finger2}\n  - {name: motor_finger3}\n"
+        "  - {name: motor_thumb}\n"))
     assert [f.name for f in hand.fingers] == ["finger_1", "finger_2", "finger_3", "thumb"]
     assert [f.tip for f in hand.fingers] == ["LFP1_3", "LFP2_3", "LFP3_3", "SFP1_2"]
     assert all(f.friction == 0.5 for f in hand.fingers) and hand.opposing_finger == "thumb"
@@ -217,14 +223,8 @@ def test_profile_defaults_give_every_actuator_its_data_without_an_actuators_list
 
 
 def test_urdf_profile_without_actuators_list_takes_stiffness_from_defaults(tmp_path) -> None:
-    root = rosee_or_skip()
-    prof = tmp_path / "heri_ref.yaml"
-    prof.write_text(
-        f"name: heri_ref\nkinematics:\n  urdf: {root}/configs/urdf/heri_II.urdf\n"
-        f"  srdf: {root}/configs/srdf/heri_II.srdf\n  packages: {{end_effector: {root}}}\n"
-        "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 2.0, torque_limit: 3.0}\n"
-    )
-    hand = load_hand(prof)
+    hand = load_hand(_heri_reference_profile(
+        tmp_path, "opposing_finger: thumb\ndefaults: {friction: 0.5, stiffness: 2.0, torque_limit: 3.0}\n"))
     assert hand.n_actuators == 4
     assert hand.data.stiffness is not None and hand.data.stiffness.tolist() == [2.0] * 4
     assert hand.data.torque_limit is not None and hand.data.torque_limit.tolist() == [3.0] * 4
