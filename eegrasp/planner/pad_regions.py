@@ -62,6 +62,7 @@ class HandGeometry:
 
     geom: Geometry
     shapes: dict[str, np.ndarray]  # finger → indices of its shapes in geom
+    finger_of: np.ndarray  # (B,) the finger (its index in hand.fingers) each shape belongs to
 
 
 def moving_links(hand: Hand, finger: Finger) -> tuple[str, ...]:
@@ -92,7 +93,11 @@ def hand_geometry(hand: Hand) -> HandGeometry:
     geom = build_geometry(hand, links)
     by_link_pos = [owner[i] for i, n in enumerate(links) if (hand.collision or {}).get(n)]
     shape_owner = np.array([by_link_pos[li] for li in geom.shape_link], dtype=object)
-    out = HandGeometry(geom, {f.name: np.flatnonzero(shape_owner == f.name) for f in hand.fingers})
+    shapes = {f.name: np.flatnonzero(shape_owner == f.name) for f in hand.fingers}
+    finger_of = np.full(geom.n_shapes, -1)
+    for i, f in enumerate(hand.fingers):
+        finger_of[shapes[f.name]] = i
+    out = HandGeometry(geom, shapes, finger_of)
     _CACHE.clear()
     _CACHE[id(hand)] = (hand, out)
     return out
@@ -286,7 +291,7 @@ def sweep_regions(hand: Hand, sweeps: list[Workspace], sq: Superquadric, gap: fl
 
 def _closest(hg: HandGeometry, finger: str, poses: np.ndarray, sq: Superquadric) -> tuple[int, Touch]:
     """The sweep sample of smallest bound and the finger's nearest feature there (evaluated exactly)."""
-    b = shape_bounds(hg.geom, poses, sq)[:, hg.shapes[finger]].min(axis=1)
+    b = shape_bounds(hg.geom, poses, sq, shapes=hg.shapes[finger])[:, hg.shapes[finger]].min(axis=1)
     k = int(np.argmin(b))
     force = np.full((1, hg.geom.n_shapes), np.inf)
     force[0, hg.shapes[finger]] = -1.0
@@ -300,13 +305,11 @@ def path_regions(hand: Hand, ws: Workspace, sq: Superquadric, gap: float) -> Reg
     mine = hg.shapes[ws.finger]
     na = hand.n_actuators
     poses = np.asarray(hand.fk(ws.qa), dtype=float)
-    bounds = np.full((len(ws.qa), hg.geom.n_shapes), np.inf)
-    bounds[:, mine] = shape_bounds(hg.geom, poses, sq)[:, mine]
+    bounds = shape_bounds(hg.geom, poses, sq, shapes=mine)
     values = bounds[:, mine].min(axis=1)
     live = np.flatnonzero(values <= gap)
     if len(live):
-        force = np.where(np.isfinite(bounds[live]), np.minimum(bounds[live], 0.0) - 1.0, np.inf)
-        vals, _ = feature_values(hg.geom, poses[live], sq, force)
+        vals, _ = feature_values(hg.geom, poses[live], sq, bounds[live], least_of=hg.finger_of)
         values[live] = vals[:, mine].min(axis=1)
     band = np.flatnonzero((values >= -gap) & (values <= SURFACE_TOL))
     if len(band) < MAX_CANDIDATES:  # few samples in the band: move inside ones back to their first touch too

@@ -90,6 +90,16 @@ class Geometry:
         return len(self.shape_link)
 
     @functools.cached_property
+    def feature_runs(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """Per kind (points, faces, spheres): each shape's first feature and count (features are stored
+        shape by shape, in shape order)."""
+        out = []
+        for shape_of in (self.point_shape, self.face_shape, self.sphere_shape):
+            count = np.bincount(shape_of, minlength=self.n_shapes)
+            out.append((np.cumsum(count) - count, count))
+        return tuple(out)
+
+    @functools.cached_property
     def link_features(self) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
         """Per link: indices of its points, faces and spheres (derived from the tables once, on first use)."""
         out = []
@@ -455,29 +465,37 @@ def _box_extent(dirs: np.ndarray, axes: np.ndarray, half: np.ndarray) -> np.ndar
     return np.einsum("nbdk,bk->nbd", np.abs(np.einsum("nbdi,nbki->nbdk", dirs, axes)), half)
 
 
-def shape_bounds(geom: Geometry, poses: np.ndarray, sq: Superquadric, posed: Posed | None = None) -> np.ndarray:
-    """(N, B) lower bounds on each shape's distance to the object (≤ 0: may touch)."""
+def shape_bounds(geom: Geometry, poses: np.ndarray, sq: Superquadric, posed: Posed | None = None,
+                 shapes: np.ndarray | None = None) -> np.ndarray:
+    """(N, B) lower bounds on each shape's distance to the object (≤ 0: may touch). `shapes`: only
+    these columns are computed (the others are +inf: a finger's own geometry of a hand of 500)."""
+    cols = np.arange(geom.n_shapes) if shapes is None else np.asarray(shapes, dtype=int)
     ext6 = None
     if posed is None:
         R, t = _shape_poses(geom, poses)
-        Rl, tl = R[:, geom.shape_link], t[:, geom.shape_link]  # (N, B, ...)
-        c = np.einsum("nbij,bj->nbi", Rl, geom.box_centre) + tl
-        axes = np.einsum("nbij,bkj->nbki", Rl, geom.box_axes)  # (N, B, 3, 3) world axes as rows
+        Rl, tl = R[:, geom.shape_link[cols]], t[:, geom.shape_link[cols]]  # (N, B, ...)
+        c = np.einsum("nbij,bj->nbi", Rl, geom.box_centre[cols]) + tl
+        axes = np.einsum("nbij,bkj->nbki", Rl, geom.box_axes[cols])  # (N, B, 3, 3) world axes as rows
     else:
         rows = slice(None) if posed.rows is None else posed.rows
-        c, axes, ext6 = posed.box_centre[rows], posed.box_axes[rows], posed.box_ext[rows]
+        c, axes, ext6 = posed.box_centre[rows][:, cols], posed.box_axes[rows][:, cols], posed.box_ext[rows][:, cols]
+    half = geom.box_half[cols]
     rel = c - sq.center
     nrm = norms(rel, axis=-1, keepdims=True)
     radial = rel / np.where(nrm > 0, nrm, 1.0)
     normal = sq.normals(sq.radial_projection(c.reshape(-1, 3))).reshape(c.shape)
     dirs = np.concatenate([axes, -axes, radial[:, :, None, :], normal[:, :, None, :]], axis=2)  # (N, B, 8, 3)
     if ext6 is None:
-        ext = _box_extent(dirs, axes, geom.box_half)
+        ext = _box_extent(dirs, axes, half)
     else:  # the six axis directions do not depend on the object: only the last two are new (same bits)
-        ext = np.concatenate([ext6, _box_extent(np.stack([radial, normal], axis=2), axes, geom.box_half)], axis=2)
+        ext = np.concatenate([ext6, _box_extent(np.stack([radial, normal], axis=2), axes, half)], axis=2)
     h = sq.support(dirs.reshape(-1, 3)).reshape(dirs.shape[:3])
     gap = np.einsum("nbdi,nbi->nbd", dirs, rel) - ext - h
-    return gap.max(axis=2)
+    if shapes is None:
+        return gap.max(axis=2)
+    out = np.full((len(poses), geom.n_shapes), np.inf)
+    out[:, cols] = gap.max(axis=2)
+    return out
 
 
 def _face_frames(geom: Geometry, Rf: np.ndarray, tf: np.ndarray, faces: np.ndarray
@@ -523,23 +541,77 @@ def _run_min(rows: np.ndarray, shapes: np.ndarray, v: np.ndarray) -> tuple[np.nd
 
 
 def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: np.ndarray | None = None,
-                   posed: Posed | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+                   posed: Posed | None = None, least_of: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(N, B) value of each shape at each configuration (min over its features) and the argmin data.
 
     Shapes whose bound is positive keep the bound (they are certainly apart); the others are
     evaluated feature by feature, all pairs of a kind in one vectorised pass. The second result
     lets `touch_at` recover the contact. `posed`: the features already placed at these poses.
+
+    `least_of` (B,), a group per shape (a finger): each group's least value per row is wanted
+    exactly, also where the whole group is apart. Every shape that may touch is evaluated, then
+    the group's shape of least bound, then only the apart shapes whose bound does not exceed the
+    least value found: an apart shape's value (a point's radial distance, a face's distance) is at
+    least its bound, so the others (which keep their bounds) cannot hold the least value. (A
+    touching shape's value is an overlap certificate, not a distance: it has no such bound, so
+    shapes that may touch are never skipped.)
     """
     if bounds is None:
         bounds = shape_bounds(geom, poses, sq, posed)
     N, B = bounds.shape
     R, t = _shape_poses(geom, poses)
     vals = bounds.copy()
-    live = bounds <= 0.0
     best: dict[str, np.ndarray] = {"kind": np.full((N, B), -1), "world": np.zeros((N, B, 3)),
                                    "obj": np.zeros((N, B, 3))}
-    if not live.any():
+    live = bounds <= 0.0
+    if least_of is None:
+        _evaluate(geom, R, t, sq, posed, live, vals, best)
         return vals, best
+    apart = np.isfinite(bounds) & ~live
+    first = live | _least_in_groups(np.where(apart, bounds, np.inf), least_of)
+    _evaluate(geom, R, t, sq, posed, first, vals, best)
+    rest = apart & ~first
+    least = _group_minima(np.where(rest, np.inf, vals), least_of)
+    _evaluate(geom, R, t, sq, posed, rest & (bounds <= least), vals, best)
+    return vals, best
+
+
+def _least_in_groups(v: np.ndarray, owner: np.ndarray) -> np.ndarray:
+    """(N, B) mask of each row's finite least entry of v within each group of columns."""
+    out = np.zeros(v.shape, dtype=bool)
+    rows = np.arange(len(v))
+    for g in np.unique(owner):
+        cols = np.flatnonzero(owner == g)
+        j = np.argmin(v[:, cols], axis=1)
+        ok = np.isfinite(v[rows, cols[j]])
+        out[rows[ok], cols[j[ok]]] = True
+    return out
+
+
+def _group_minima(v: np.ndarray, owner: np.ndarray) -> np.ndarray:
+    """(N, B): each entry replaced by its row's least entry within its column's group."""
+    out = np.empty_like(v)
+    for g in np.unique(owner):
+        cols = np.flatnonzero(owner == g)
+        out[:, cols] = v[:, cols].min(axis=1, keepdims=True)
+    return out
+
+
+def _feature_pairs(r: np.ndarray, b: np.ndarray, start: np.ndarray, count: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(row, feature) of every feature of the (row, shape) pairs r, b (row-major): the same pairs, in
+    the same order, as np.nonzero(live[:, feature_shape]), without the (N, features) mask."""
+    n = count[b]
+    ends = np.cumsum(n)
+    return np.repeat(r, n), np.repeat(start[b] - ends + n, n) + np.arange(int(ends[-1]) if len(ends) else 0)
+
+
+def _evaluate(geom: Geometry, R: np.ndarray, t: np.ndarray, sq: Superquadric, posed: Posed | None,
+              live: np.ndarray, vals: np.ndarray, best: dict[str, np.ndarray]) -> None:
+    """Evaluate the (row, shape) pairs of `live` exactly into vals and best (each pair's min feature)."""
+    if not live.any():
+        return
     vals[live] = np.inf
 
     def take(rows: np.ndarray, shp: np.ndarray, v: np.ndarray, world: np.ndarray, obj: np.ndarray | None,
@@ -553,7 +625,8 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
         if obj is not None:
             best["obj"][r, b] = obj[arg]
 
-    rows, pk = np.nonzero(live[:, geom.point_shape])
+    r, b = np.nonzero(live)
+    rows, pk = _feature_pairs(r, b, *geom.feature_runs[0])
     if len(rows):
         if posed is None:
             li = geom.shape_link[geom.point_shape[pk]]
@@ -561,7 +634,7 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
         else:
             w = posed.points[posed.map(rows), pk]
         take(rows, geom.point_shape[pk], sq.radial_distance(w), w, None, 0)
-    rows, fk = np.nonzero(live[:, geom.face_shape])
+    rows, fk = _feature_pairs(r, b, *geom.feature_runs[1])
     if len(rows):
         if posed is None:
             li = geom.shape_link[geom.face_shape[fk]]
@@ -571,7 +644,7 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
             v, x, w = _face_values_at(geom, posed.face_centre[pr, fk], posed.face_normal[pr, fk],
                                       posed.face_axes[pr, fk], sq, fk)
         take(rows, geom.face_shape[fk], v, w, x, 1)
-    rows, sk = np.nonzero(live[:, geom.sphere_shape])
+    rows, sk = _feature_pairs(r, b, *geom.feature_runs[2])
     if len(rows):
         if posed is None:
             li = geom.shape_link[geom.sphere_shape[sk]]
@@ -580,7 +653,6 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
             c = posed.sphere_centre[posed.map(rows), sk]
         w = c - geom.sphere_radius[sk][:, None] * sq.normals(sq.radial_projection(c))
         take(rows, geom.sphere_shape[sk], sq.radial_distance(w), w, None, 0)
-    return vals, best
 
 
 def _link_features(geom: Geometry, poses: np.ndarray, row: int, link: int, sq: Superquadric
@@ -701,7 +773,7 @@ def evaluate_segments(hand: Hand, geom: Geometry, segs: Sequence[Segment], s: np
             qa[gi * K : (gi + 1) * K, ids] = segs[i].config(s[i])[:, ids]
             row[i] = gi
     poses = np.asarray(hand.fk(qa), dtype=float)
-    bounds = shape_bounds(geom, poses, sq)
+    bounds = shape_bounds(geom, poses, sq, shapes=np.unique(np.concatenate([g.shapes for g in segs])))
     need = np.zeros(bounds.shape, dtype=bool)
     for i, g in enumerate(segs):
         need[row[i] * K : (row[i] + 1) * K, g.shapes] = True
