@@ -133,7 +133,7 @@ def load_mesh_arrays(path: Path, file: object, place: str, cache: dict) -> tuple
         except (ValueError, OSError) as exc:
             raise InputError.at(file, place, f"cannot load mesh {path}: {exc}", "check the mesh file") from None
     else:
-        vertices, faces = _trimesh_arrays(path, file, place)
+        vertices, faces = _cached_trimesh_arrays(Path(path), file, place)
     validate_mesh(vertices, faces, path, file, place, in_metres=False)
     cache[key] = (vertices, faces)
     return vertices, faces
@@ -154,6 +154,35 @@ def _dae_unit(path: Path, file: object, place: str) -> float:
         raise InputError.at(file, place, f"mesh {path} declares <unit meter={m.group(1).decode(errors='replace')!r}>, "
                             f"not a finite factor in [{MIN_SCALE}, {MAX_SCALE}]", "fix the COLLADA unit")
     return unit
+
+
+def _cached_trimesh_arrays(path: Path, file: object, place: str) -> tuple[np.ndarray, np.ndarray]:
+    """_trimesh_arrays, read from the user's cache for a file of the same bytes (a COLLADA file takes
+    trimesh ~40 ms to parse, and its import ~0.2 s: 0.9 s of every Schunk SVH `plan`). An entry that
+    fails validate_mesh is rebuilt from the file."""
+    from eegrasp.arraycache import cached_arrays, content_key
+
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return _trimesh_arrays(path, file, place)  # its error names the file
+    key = content_key("mesh-files", path.suffix.lower().encode(), data)
+
+    def build() -> dict[str, np.ndarray]:
+        v, f = _trimesh_arrays(path, file, place)
+        return {"vertices": v, "faces": f}
+
+    def valid(z: dict[str, np.ndarray]) -> bool:  # a damaged entry is rebuilt, never blamed on the file
+        if z["vertices"].dtype != float or z["faces"].dtype != np.int64:
+            return False
+        try:
+            validate_mesh(z["vertices"], z["faces"], path, file, place, in_metres=False)
+        except InputError:
+            return False
+        return True
+
+    z = cached_arrays("mesh-files", key, ("vertices", "faces"), build, valid)
+    return z["vertices"], z["faces"]
 
 
 def _trimesh_arrays(path: Path, file: object, place: str) -> tuple[np.ndarray, np.ndarray]:

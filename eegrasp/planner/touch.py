@@ -172,7 +172,7 @@ def _shape_parts(shape: Shape) -> list[Parts]:
     if kind == "sphere":
         r = float(shape.size[0])
         return [(_fibonacci(r, SPHERE_POINTS), [], [(np.zeros(3), r)], np.zeros(3), np.full(3, r))]
-    return _mesh_parts(np.asarray(shape.vertices, float))
+    return cached_mesh_parts(np.asarray(shape.vertices, float))
 
 
 def _cross(a: np.ndarray, b: np.ndarray | list[float]) -> np.ndarray:
@@ -303,6 +303,58 @@ def _mesh_parts(v: np.ndarray) -> list[Parts]:
         plo, phi = hv[ids].min(axis=0), hv[ids].max(axis=0)
         out.append((np.vstack(pts), faces, [], (plo + phi) / 2, (phi - plo) / 2 + 1e-9))
     return out
+
+
+_MESH_FIELDS = ("points", "point_count", "box_centre", "box_half", "face_count", "face_centre", "face_normal",
+                "face_axes", "face_depth", "edges", "edge_count")
+
+
+def cached_mesh_parts(v: np.ndarray) -> list[Parts]:
+    """_mesh_parts(v), read from the user's cache when these vertices were seen before (a mesh hull's
+    features take ~60 ms each: 1.3 s for the Schunk SVH's 23 meshes, on every `plan`)."""
+    from eegrasp.arraycache import cached_arrays, content_key
+
+    v = np.ascontiguousarray(v, dtype=float)
+    key = content_key("mesh-features", repr((MESH_HULL_VERTICES, MESH_CELL, MESH_STEP, v.shape)).encode(), v.tobytes())
+    return _unpack_parts(cached_arrays("mesh-features", key, _MESH_FIELDS, lambda: _pack_parts(_mesh_parts(v)),
+                                       _parts_consistent))
+
+
+def _pack_parts(parts: list[Parts]) -> dict[str, np.ndarray]:
+    """A mesh's parts as flat arrays (its faces are all hull polygons: no rectangle, no disk)."""
+    faces = [f for _, fs, _, _, _ in parts for f in fs]
+    return {"points": np.vstack([p for p, *_ in parts]), "point_count": np.array([len(p) for p, *_ in parts]),
+            "box_centre": np.array([c for *_, c, _ in parts]).reshape(-1, 3),
+            "box_half": np.array([h for *_, h in parts]).reshape(-1, 3),
+            "face_count": np.array([len(fs) for _, fs, *_ in parts]),
+            "face_centre": np.array([f[0] for f in faces]).reshape(-1, 3),
+            "face_normal": np.array([f[1] for f in faces]).reshape(-1, 3),
+            "face_axes": np.array([f[2] for f in faces]).reshape(-1, 2, 3),
+            "face_depth": np.array([f[5] for f in faces], dtype=float),
+            "edges": np.vstack([f[6] for f in faces]) if faces else np.zeros((0, 3)),
+            "edge_count": np.array([len(f[6]) for f in faces], dtype=int)}
+
+
+def _parts_consistent(z: dict[str, np.ndarray]) -> bool:
+    """Whether a cache entry's arrays have the shapes and counts _pack_parts gives (else rebuilt)."""
+    n, f = len(z["point_count"]), len(z["edge_count"])
+    shapes_ok = (z["points"].shape == (int(z["point_count"].sum()), 3) and z["box_centre"].shape == (n, 3)
+                 and z["box_half"].shape == (n, 3) and z["face_count"].shape == (n,)
+                 and z["face_centre"].shape == z["face_normal"].shape == (f, 3) and z["face_axes"].shape == (f, 2, 3)
+                 and z["face_depth"].shape == (f,) and z["edges"].shape == (int(z["edge_count"].sum()), 3))
+    return bool(shapes_ok and int(z["face_count"].sum()) == f and z["point_count"].min(initial=1) > 0
+                and z["edge_count"].min(initial=3) >= 3 and all(np.isfinite(a).all() for a in z.values()))
+
+
+def _unpack_parts(z: dict[str, np.ndarray]) -> list[Parts]:
+    """_pack_parts' arrays back to parts (the same values, bit for bit)."""
+    pts = np.split(z["points"], np.cumsum(z["point_count"])[:-1])
+    edges = np.split(z["edges"], np.cumsum(z["edge_count"])[:-1]) if len(z["edge_count"]) else []
+    faces = [(z["face_centre"][i], z["face_normal"][i], z["face_axes"][i], np.full(2, np.inf), False,
+              float(z["face_depth"][i]), edges[i]) for i in range(len(edges))]
+    bounds = np.cumsum(np.concatenate([[0], z["face_count"]]))
+    return [(pts[k], faces[bounds[k] : bounds[k + 1]], [], z["box_centre"][k], z["box_half"][k])
+            for k in range(len(pts))]
 
 
 _PARTS: dict[int, tuple[Hand, dict[int, list[Parts]]]] = {}  # the last hand: id(shape) → its parts
