@@ -111,6 +111,14 @@ def _consistent_summary(tmp_path: Path, *limit: str) -> dict:
 def test_summary_counts_add_up_and_count_what_passed_the_screen(tmp_path: Path) -> None:
     """screen_passed subtracted the planner's collision/miss rejections too (136 reported of 140)."""
     assert _consistent_summary(tmp_path, "--budget", "300")["rejected"]["time_limit"] == 0
+    grasps = [json.loads(line) for line in (tmp_path / "g.jsonl").read_text().splitlines()]
+    assert grasps
+    for g in grasps:  # K = 0: nothing was perturbed; the documents claimed P(force closure) = 1.0
+        rob = g["search"]["robust"]
+        assert rob["perturbations"] == 0
+        assert rob["force_closure_probability"] is None and rob["epsilon_q25"] is None
+        assert rob["epsilon_min"] is None and rob["epsilon_mean"] is None
+        assert 0.0 <= rob["disturbance_resisted"] <= 1.0 and rob["epsilon_nominal"] > 0
 
 
 def test_a_time_limit_counts_what_it_left_unplanned(tmp_path: Path) -> None:

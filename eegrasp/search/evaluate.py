@@ -138,8 +138,8 @@ def robust_many(ctx: Context, seed: int, k: int, noise: tuple[float, float], ind
 def summarise(eps: np.ndarray) -> Robust:
     """The robust figures of K perturbed margins (0 = no force-closure grasp there)."""
     k = len(eps)
-    if k == 0:
-        return Robust(0, 1.0, 0.0, 0.0, 0.0)
+    if k == 0:  # no perturbations: the same neutral figures for every grasp (printed as null)
+        return Robust(0, 0.0, 0.0, 0.0, 0.0)
     return Robust(k, float(np.count_nonzero(eps > 0)) / k, float(np.percentile(eps, 25, method="lower")),
                   float(eps.min()), float(eps.mean()))
 

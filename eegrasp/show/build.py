@@ -158,7 +158,9 @@ def search_lines(d: JsonObject) -> list[str]:
         out.append(f"search rank {s.get('rank')}, candidate {s.get('candidate')}")
         if rob and rob.get("disturbance_resisted") is not None:
             out.append(f"robust: pushes held {float(rob.get('disturbance_resisted') or 0):.2f} (the first ranking key)")
-        if rob:
+        if rob and rob.get("force_closure_probability") is None:
+            out.append("robust: no pose perturbations (K = 0): ranked on the pushes, then nominal ε")
+        elif rob:
             out.append(f"robust: P(force closure) = {float(rob.get('force_closure_probability') or 0):.2f}, "
                        f"ε q25 = {float(rob.get('epsilon_q25') or 0):.4g} over {rob.get('perturbations')} "
                        f"perturbations")
