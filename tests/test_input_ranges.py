@@ -129,3 +129,25 @@ def test_a_one_finger_hand_is_told_why_without_empty_brackets(tmp_path: Path, ca
     doc = json.loads(out)
     assert code == 0 and doc["status"] == "no_grasp"
     assert doc["reason"].endswith("a grasp needs two contact regions (the hand has one finger)"), doc["reason"]
+
+
+TWO_TIPS = """<robot name="h"><link name="base"/>
+<link name="tip1"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link>
+<link name="tip2"><collision><geometry><box size="0.01 0.01 0.01"/></geometry></collision></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="tip1"/><origin xyz="0.03 0 0.05"/>
+<axis xyz="0 1 0"/><limit lower="0" upper="1" LIMITS/></joint>
+<joint name="j2" type="revolute"><parent link="base"/><child link="tip2"/><origin xyz="-0.03 0 0.05"/>
+<axis xyz="0 -1 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>"""
+
+
+@pytest.mark.parametrize(("limits", "needles"), [
+    ('effort="-2" velocity="1"', ["effort limit -2 is negative", "magnitude"]),
+    ('effort="1" velocity="-1"', ["velocity limit -1 is negative", "magnitude"]),
+])
+def test_a_negative_urdf_limit_is_refused_not_read_as_none(tmp_path: Path, capsys, limits: str,
+                                                           needles: list[str]) -> None:
+    """A negative <limit effort> was read as "no effort in the file" (the torque limit then estimated)."""
+    urdf = _file(tmp_path, "h.urdf", TWO_TIPS.replace("LIMITS", limits))
+    assert_one_line_error(*check_main(["check", urdf], capsys), "h.urdf", "j1", *needles)
+    ok = _file(tmp_path, "ok.urdf", TWO_TIPS.replace("LIMITS", limits.replace("-2", "0").replace("-1", "0")))
+    assert check_main(["check", ok], capsys)[0] == 0  # 0: none stated, as before

@@ -226,6 +226,10 @@ def _make_joint(j: RawJoint, file: object) -> Joint:
                     (j.effort, "effort limit"), (j.multiplier, "mimic multiplier"), (j.offset, "mimic offset"),
                     (j.rest, "rest position")):
         validate.optional_number(file, place, v, what)
+    for v, what, tag in ((j.velocity, "velocity limit", "velocity"), (j.effort, "effort limit", "effort")):
+        if v is not None and v < 0:  # a magnitude: a negative one was read as "none stated"
+            raise InputError.at(file, place, f"{what} {v:g} is negative", f"give the {tag} limit as a magnitude "
+                                "(≥ 0; 0 or no attribute: none stated)")
     for vec, what in ((j.xyz, "origin xyz"), (j.rpy, "origin rpy"), (j.axis, "axis")):
         if len(vec) != 3 or not all(math.isfinite(float(c)) for c in vec):
             raise InputError.at(file, place, f"{what} {list(vec)} must be three finite numbers", f"fix the {what}")
