@@ -52,8 +52,12 @@ def _docs(hand, cols, spec, settings, profile="profiles/heri_ii.yaml"):
     return res, docs
 
 
-def test_parallel_gripper_finds_the_antipodal_face_centre_grasp_first():
-    """Soft pads on a 30 × 20 × 40 mm box: the best grasp squeezes the two faces 30 mm apart at their centres.
+def test_parallel_gripper_finds_the_antipodal_face_centre_grasp():
+    """Soft pads on a 30 × 20 × 40 mm box: the search finds the grasp squeezing the two faces 30 mm apart
+    at their centres, with the hand-computed ε, and prints the grasps in the robust order (pushes first).
+    (It used to print that grasp first: the 17-grasp robust pool then held the box's symmetric copies of a
+    few grasps; with each printed once the pool reaches a grasp on the faces 40 mm apart, 2.5 mm off
+    centre, that resists 9 of the 14 pushes where the face-centre grasp resists 7.)
 
     Hand-computed ε (soft contacts, ρ = a_max = 0.02, m = 8, μ = 0.8, γ = 0.003): the jaws press ±y faces
     (b = 0.01) with n = ∓e_y. Along a pure y-moment, only the torsion wrenches reach: ε ≤ γ/ρ = 0.15;
@@ -68,26 +72,31 @@ def test_parallel_gripper_finds_the_antipodal_face_centre_grasp_first():
     check_hand(hand, settings, "two_finger")
     sq = Superquadric(np.array([0.015, 0.01, 0.02]), np.array([0.1, 0.1]), np.array([0.0, 0.0, 0.1]), np.eye(3), "box")
     cols = _jaw_columns(hand)
-    s = SearchSettings(plan=settings, budget=24 * 12, top=3, pose_noise=(0.0, 0.0), perturbations=0, per_approach=12)
+    s = SearchSettings(plan=settings, budget=24 * 12, top=40, pose_noise=(0.0, 0.0), perturbations=0, per_approach=12)
     res = search(hand, cols, sq, np.array([0, 0, -0.1 * G, 0, 0, 0]), s)
     assert res.grasps, res.summary
-    best = res.grasps[0]
-    pts = np.array([c.point for c in best.result.contacts])
-    obj_pts = (pts - best.position) @ best.rotation  # contact points in the box's own frame
-    # antipodal face centres: both contacts on one pair of opposite faces, at their centres
-    axis = int(np.argmax(np.abs(obj_pts[0])))
     a = sq.a
-    assert np.allclose(np.abs(obj_pts[:, axis]), a[axis], atol=1e-5)
-    others = [k for k in range(3) if k != axis]
-    assert np.allclose(obj_pts[:, others], 0.0, atol=1e-5)
-    assert np.sign(obj_pts[0, axis]) == -np.sign(obj_pts[1, axis])
-    eps = _soft_epsilon(obj_pts, -np.sign(obj_pts[:, axis])[:, None] * np.eye(3)[axis], mu=0.8, gamma=0.003,
+
+    def in_box(g):
+        pts = np.array([c.point for c in g.result.contacts])
+        return (pts - g.position) @ g.rotation  # contact points in the box's own frame
+
+    # antipodal face centres: both contacts on the pair of opposite faces 30 mm apart, at their centres
+    centred = [g for g in res.grasps if np.allclose(np.abs(in_box(g)[:, 0]), a[0], atol=1e-5)
+               and np.allclose(in_box(g)[:, 1:], 0.0, atol=1e-5)]
+    assert centred, [np.round(in_box(g), 4).tolist() for g in res.grasps]
+    best = centred[0]
+    obj_pts = in_box(best)
+    assert np.sign(obj_pts[0, 0]) == -np.sign(obj_pts[1, 0])
+    eps = _soft_epsilon(obj_pts, -np.sign(obj_pts[:, 0])[:, None] * np.eye(3)[0], mu=0.8, gamma=0.003,
                         rho=float(a.max()), m=8)
     assert best.result.margin == pytest.approx(eps, rel=1e-6)
-    # no other grasp printed beats it in the robust order (pushes resisted first, then ε: K = 0 here);
-    # with the 17-grasp pool it is the ±x pair (7 of 14 pushes), ahead of the ±z pairs' higher ε (6 of 14)
+    # printed in the robust order (pushes resisted first, then ε: K = 0 here): the first resists at least as
+    # many pushes as the face-centre grasp, and no printed grasp beats the first
     keys = [(g.robust.disturbance, g.result.margin) for g in res.grasps]
+    assert keys[0][0] >= best.robust.disturbance
     assert all(k[0] < keys[0][0] or (k[0] == keys[0][0] and k[1] <= keys[0][1] + 1e-12) for k in keys)
+    assert res.summary["symmetric_duplicates"] > 0  # the box's half-turns: each printed once
 
 
 def _jaw_columns(hand) -> tuple[PrimitiveColumn, ...]:
@@ -269,7 +278,9 @@ def test_a_smaller_top_prints_the_first_lines_of_the_default(heri):
                  SearchSettings(budget=1200, top=10, perturbations=2))
     three = search(heri, heri_columns(heri), spec.superquadric, spec.external_wrench(),
                    SearchSettings(budget=1200, top=3, perturbations=2))
-    assert len(ten.grasps) == 10 and ten.summary["robust"]["evaluated"] == three.summary["robust"]["evaluated"] == 17
+    distinct = ten.summary["grasps_found"] - ten.summary["symmetric_duplicates"]  # each symmetric pose once
+    assert len(ten.grasps) == min(10, distinct)
+    assert ten.summary["robust"]["evaluated"] == three.summary["robust"]["evaluated"] == min(17, distinct)
     assert [(g.candidate, g.robust) for g in three.grasps] == [(g.candidate, g.robust) for g in ten.grasps[:3]]
 
 

@@ -204,8 +204,10 @@ def _require_sim() -> None:
 def _closing_line(s: JsonObject) -> str:
     """The one-line summary on stderr: tried, found, returned, the main rejections, time."""
     rej = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in s["rejected"].items() if v)
+    dup = f" ({s['symmetric_duplicates']} repeating another under the object's symmetry)" \
+        if s.get("symmetric_duplicates") else ""
     line = (f"eegrasp: search: {s['candidates']} candidates, {s['planned']} planned, {s['grasps_found']} "
-            f"force-closure grasps, {s['returned']} printed ({rej}) in {s['time_s']['total']:.2f} s")
+            f"force-closure grasps{dup}, {s['returned']} printed ({rej}) in {s['time_s']['total']:.2f} s")
     if "validation" in s:
         v = s["validation"]
         line += f"; held in simulation: {v['held']}/{v['validated']}"

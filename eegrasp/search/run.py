@@ -40,6 +40,7 @@ from eegrasp.search.evaluate import (
 from eegrasp.search.handcache import build_hand_cache
 from eegrasp.search.pool import Pool
 from eegrasp.search.screen import SCREEN_REASONS, deepest_per_approach, planning_order, standoff_rank
+from eegrasp.search.symmetry import distinct, symmetry
 
 if TYPE_CHECKING:
     from eegrasp.hand.model import Hand
@@ -156,6 +157,7 @@ class _Run:
         self.screen_passed = 0
         self.planned = 0
         self.perturbed = 0  # grasps re-planned under pose perturbations
+        self.duplicates = 0  # force-closure grasps that repeat a better one under the object's symmetry
         self.found: dict[int, tuple[PlanResult, np.ndarray, np.ndarray, int, float]] = {}
         self.first_fc: float | None = None
 
@@ -249,7 +251,10 @@ def _rank(run: _Run, ctx: Context, pool: Pool) -> list[Grasp]:
     still reach the top, the final robust order."""
     s = run.s
     t = time.perf_counter()
-    nominal = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
+    ordered = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
+    nominal = distinct(ordered, {i: (run.found[i][1], run.found[i][2]) for i in ordered},
+                       symmetry(ctx.shape.a, ctx.shape.eps))
+    run.duplicates = len(ordered) - len(nominal)
     best = nominal[: ranked_pool(s.top)]
     solver = ctx.planner.solver()
     disturbance: dict[int, float] = {}
@@ -334,10 +339,11 @@ def _summary(run: _Run, grasps: list[Grasp]) -> JsonObject:
         "planned": run.planned,
         "rejected": dict(run.rejected),
         "grasps_found": len(run.found),
+        "symmetric_duplicates": run.duplicates,
         "returned": len(grasps),
         "robust": {"metric": ROBUST_METRIC, "perturbations": s.perturbations,
                    "pose_noise": {"mm": s.pose_noise[0] * 1e3, "deg": math.degrees(s.pose_noise[1])},
-                   "evaluated": min(len(run.found), ranked_pool(s.top)),
+                   "evaluated": min(len(run.found) - run.duplicates, ranked_pool(s.top)),
                    "perturbed": run.perturbed},
         "time_s": {**{k: round(v, 4) for k, v in run.times.items()}, "total": round(total, 4)},
         "rates": {
