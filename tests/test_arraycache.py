@@ -127,3 +127,29 @@ def test_dae_meshes_are_read_back_from_the_cache(cache, rosee, monkeypatch):
     v3, f3 = geometry._cached_trimesh_arrays(dae, dae, "mesh")
     assert np.array_equal(f3, f0)
     assert os.path.getsize(entry) > 0
+
+
+def test_sobol_points_are_scipys_and_read_back(cache, monkeypatch):
+    """The multi-actuator workspace samples: scipy's scrambled Sobol points for (d, n, seed), from the cache
+    on the next plan (importing scipy.stats costs ~0.3 s per plan)."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    from eegrasp.planner.workspace import sobol_points
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        ref = qmc.Sobol(d=4, scramble=True, seed=np.random.default_rng(7)).random(120)
+    assert np.array_equal(sobol_points(4, 120, 7), ref)
+
+    def no_draw(*_a, **_k):
+        raise AssertionError("a hit must not draw")
+
+    monkeypatch.setattr(qmc, "Sobol", no_draw)
+    assert np.array_equal(sobol_points(4, 120, 7), ref)
+    (entry,) = (cache / "sobol").glob("*.npz")
+    with open(entry, "wb") as fh:
+        np.savez(fh, u=ref * 2.0)  # outside [0, 1): rebuilt
+    with pytest.raises(AssertionError, match="must not draw"):
+        sobol_points(4, 120, 7)

@@ -53,14 +53,34 @@ def finger_samples(hand: Hand, actuator_ids: tuple[int, ...], n: int, seed: int)
         start, end = open_end(float(lo[0]), float(hi[0]))
         qa[:, actuator_ids[0]] = np.linspace(start, end, n)
         return qa
-    from scipy.stats import qmc  # lazy: scipy.stats costs ~0.2 s to import
-
-    with warnings.catch_warnings():  # Sobol warns when n is not a power of two; balance is not needed
-        warnings.simplefilter("ignore", UserWarning)
-        u = qmc.Sobol(d=len(actuator_ids), scramble=True, seed=np.random.default_rng(seed)).random(n)
+    u = sobol_points(len(actuator_ids), n, seed)
     qa[:, list(actuator_ids)] = lo + u * (hi - lo)
     qa[0, list(actuator_ids)] = q0[list(actuator_ids)]  # the open pose first, as for 1-actuator sweeps
     return qa
+
+
+def sobol_points(d: int, n: int, seed: int) -> np.ndarray:
+    """n scrambled Sobol points in [0, 1)^d (scipy.stats.qmc, seeded), read from the user's cache when
+    this (d, n, seed) and scipy version were drawn before: importing scipy.stats costs ~0.3 s, paid by
+    every plan of a hand with a multi-actuator finger (Allegro, Schunk SVH, Barrett)."""
+    from importlib.metadata import version
+
+    from eegrasp.arraycache import cached_arrays, content_key
+
+    key = content_key("sobol", f"{d} {n} {seed} scipy {version('scipy')}".encode())
+
+    def draw() -> dict[str, np.ndarray]:
+        from scipy.stats import qmc  # lazy: scipy.stats costs ~0.3 s to import
+
+        with warnings.catch_warnings():  # Sobol warns when n is not a power of two; balance is not needed
+            warnings.simplefilter("ignore", UserWarning)
+            return {"u": qmc.Sobol(d=d, scramble=True, seed=np.random.default_rng(seed)).random(n)}
+
+    def valid(z: dict[str, np.ndarray]) -> bool:
+        u = z["u"]
+        return bool(u.shape == (n, d) and u.dtype == float and np.all((u >= 0.0) & (u < 1.0)))
+
+    return cached_arrays("sobol", key, ("u",), draw, valid)["u"]
 
 
 def transform_points(points: np.ndarray, pose: np.ndarray | None) -> np.ndarray:
