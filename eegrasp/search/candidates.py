@@ -13,9 +13,9 @@ the object ("back off until nothing touches") and the sweeps still reach it.
 Surface points: the six face centres (±a_k along the object axes, with rolls 0°, 90°, 180°, 270°)
 come first — the approaches a person tries first, and the ones where symmetric hands touch the object
 simultaneously; one that repeats an earlier one under the object's symmetry is left out (a box keeps 6
-of the 24, a cylinder 3, a sphere 1: search/symmetry.py) — then surface points drawn area-weighted (uniform parameters (η, ω) crowd a box's
-edges) with uniform rolls, from the seeded generator. `--approach-cone` keeps approaches within a
-cone around a direction.
+of the 24, a cylinder 3, a sphere 1: search/symmetry.py) — then surface points drawn area-weighted
+(uniform parameters (η, ω) crowd a box's edges) with uniform rolls, from the seeded generator.
+`--approach-cone` keeps approaches within a cone around a direction.
 The random approaches' line passes beside the hand's grasp centre by a random offset (uniform in
 a disc of 0.5 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
 the centre, and the hand's best grip is rarely exactly on its workspace centroid.
