@@ -12,10 +12,9 @@ the object ("back off until nothing touches") and the sweeps still reach it.
 
 Surface points: the six face centres (±a_k along the object axes, with rolls 0°, 90°, 180°, 270°)
 come first — the approaches a person tries first, and the ones where symmetric hands touch the object
-simultaneously; one that repeats an earlier one under the object's symmetry is left out (a box keeps 6
-of the 24, a cylinder 3, a sphere 1: search/symmetry.py) — then surface points drawn area-weighted
-(uniform parameters (η, ω) crowd a box's edges) with uniform rolls, from the seeded generator.
-`--approach-cone` keeps approaches within a cone around a direction.
+simultaneously — then surface points drawn area-weighted (uniform parameters (η, ω) crowd a box's
+edges) with uniform rolls, from the seeded generator. `--approach-cone` keeps approaches within a
+cone around a direction.
 The random approaches' line passes beside the hand's grasp centre by a random offset (uniform in
 a disc of 0.5 × the fingertips' reach, ⊥ the approach): on a sphere every normal line runs through
 the centre, and the hand's best grip is rarely exactly on its workspace centroid.
@@ -157,7 +156,8 @@ def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray
     """The first `budget` surface-approach candidates (shape at the identity pose = object frame)."""
     n_app = -(-budget // space.depths)
     rng = np.random.default_rng([seed, 0x5EA2C4])
-    P, N, Psi, n_principal = _approach_pool(shape, rng, n_app + len(PRINCIPAL_ROLLS) * 6, space)
+    P, N, Psi, n_principal = _approach_pool(shape, rng, n_app, space)
+    n_app = len(P)
     # palm → object rotation: approach axis onto −n, then the roll about −n
     A = rotations.axis_angle(-N, Psi) @ rotations.align(axis, -N)
     R = np.transpose(A, (0, 2, 1))  # object → palm
@@ -167,11 +167,8 @@ def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray
     centred = np.sum(P * N, axis=1)[:, None]  # the grasp centre at the foot of the object centre on the line
     delta = np.concatenate([centred, delta], axis=1)[:, : space.depths]
     g_obj = P[:, None, :] - delta[..., None] * N[:, None, :]  # (k, H, 3)
-    pos = (centre + _lateral(axis, len(P), reach * space.lateral, n_principal, seed))[:, None, :] - np.einsum(
+    pos = (centre + _lateral(axis, n_app, reach * space.lateral, n_principal, seed))[:, None, :] - np.einsum(
         "kij,khj->khi", R, g_obj)
-    keep = np.flatnonzero(_distinct_principal(R, pos, n_principal, shape))[:n_app]
-    R, pos, delta = R[keep], pos[keep], delta[keep]
-    n_app = len(keep)
     C = min(budget, n_app * space.depths)
     return Candidates(
         index=np.arange(C),
@@ -180,23 +177,6 @@ def surface_candidates(shape: Superquadric, axis: np.ndarray, centre: np.ndarray
         approach=np.repeat(np.arange(n_app), space.depths)[:C],
         depth=delta.reshape(-1)[:C],
     )
-
-
-def _distinct_principal(R: np.ndarray, pos: np.ndarray, n_principal: int, shape: Superquadric) -> np.ndarray:
-    """(k,) mask of the approaches to keep: a face-centre approach whose candidates (rotation R, positions
-    at every stand-off pos) repeat an earlier one's under the object's symmetry is left out (on a box the
-    24 face-centre approaches are 6 distinct ones, on a sphere 1), so the budget goes to new approaches."""
-    from eegrasp.search.symmetry import POS_TOL, symmetry
-
-    sym = symmetry(np.asarray(shape.a, float), np.asarray(shape.eps, float))
-    keep = np.ones(len(R), dtype=bool)
-    kept: list[int] = []
-    for i in range(n_principal):
-        if any(np.abs(pos[i] - pos[j]).max() < POS_TOL and sym.same(R[j].T @ R[i]) for j in kept):
-            keep[i] = False
-        else:
-            kept.append(i)
-    return keep
 
 
 def with_file_pose(cand: Candidates, rotation: np.ndarray, position: np.ndarray, axis: np.ndarray,
