@@ -536,11 +536,14 @@ def shape_bounds(geom: Geometry, poses: np.ndarray, sq: Superquadric, posed: Pos
     nrm = norms(rel, axis=-1, keepdims=True)
     radial = rel / np.where(nrm > 0, nrm, 1.0)
     normal = sq.normals(sq.radial_projection(c.reshape(-1, 3))).reshape(c.shape)
-    dirs = np.concatenate([axes, -axes, radial[:, :, None, :], normal[:, :, None, :]], axis=2)  # (N, B, 8, 3)
+    # of each box axis ±a only the sign facing away from the object can separate: the superquadric is
+    # centrally symmetric (h(−a) = h(a)) and so is the box, so that gap is the larger of the two
+    side = np.where(np.einsum("nbki,nbi->nbk", axes, rel) < 0.0, -1.0, 1.0)[..., None]
+    dirs = np.concatenate([side * axes, radial[:, :, None, :], normal[:, :, None, :]], axis=2)  # (N, B, 5, 3)
     if ext6 is None:
         ext = _box_extent(dirs, axes, half)
-    else:  # the six axis directions do not depend on the object: only the last two are new (same bits)
-        ext = np.concatenate([ext6, _box_extent(np.stack([radial, normal], axis=2), axes, half)], axis=2)
+    else:  # the axis directions do not depend on the object: only the last two are new (same bits)
+        ext = np.concatenate([ext6[..., :3], _box_extent(np.stack([radial, normal], axis=2), axes, half)], axis=2)
     h = sq.support(dirs.reshape(-1, 3)).reshape(dirs.shape[:3])
     gap = np.einsum("nbdi,nbi->nbd", dirs, rel) - ext - h
     if shapes is None:
