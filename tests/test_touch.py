@@ -209,42 +209,6 @@ def test_mesh_cube_first_touch_matches_the_primitive_box(centre, expected):
         np.testing.assert_allclose(got["mesh"][1].object_point, got["box"][1].object_point, atol=1e-6)
 
 
-def _random_rows(hand, n: int, seed: int) -> np.ndarray:
-    """Link poses (n, L, 4, 4) of uniform random actuator vectors."""
-    rng = np.random.default_rng(seed)
-    lo, hi = np.asarray(hand.actuator_lower, float), np.asarray(hand.actuator_upper, float)
-    return np.asarray(hand.fk(lo + rng.random((n, len(lo))) * (hi - lo)), float)
-
-
-@pytest.mark.parametrize("profile", ["heri_ii.yaml", "tri_dex.yaml"])
-def test_least_values_per_finger_are_those_of_evaluating_every_shape(profile):
-    """feature_values(least_of=finger) skips apart shapes whose bound exceeds the least value found,
-    yet every finger's least value per row, and the shape holding it, are those of evaluating every
-    shape exactly: also on rows where the finger is apart (its least value a distance, not a bound)."""
-    from eegrasp.planner.pad_regions import hand_geometry
-    from eegrasp.planner.touch import feature_values, shape_bounds
-
-    hand = load_hand(PROFILES / profile)
-    hg = hand_geometry(hand)
-    geom = hg.geom
-    poses = _random_rows(hand, 300, 3)
-    sq = Superquadric([0.03, 0.025, 0.04], [0.6, 1.0], [0.0, 0.01, 0.13], rot_z(20.0))
-    bounds = shape_bounds(geom, poses, sq)
-    least, best = feature_values(geom, poses, sq, bounds, least_of=hg.finger_of)
-    every, _ = feature_values(geom, poses, sq, np.full(bounds.shape, -1.0))
-    rows = np.arange(len(poses))
-    skipped = apart_rows = 0
-    for cols in hg.shapes.values():
-        np.testing.assert_array_equal(least[:, cols].min(axis=1), every[:, cols].min(axis=1))
-        win = cols[np.argmin(least[:, cols], axis=1)]
-        np.testing.assert_array_equal(win, cols[np.argmin(every[:, cols], axis=1)])
-        assert np.all(best["kind"][rows, win] >= 0)  # the shape holding the least value was evaluated
-        skipped += int(np.count_nonzero(np.isfinite(bounds[:, cols]) & (best["kind"][:, cols] < 0)))
-        apart_rows += int(np.count_nonzero(bounds[:, cols].min(axis=1) > 0))
-    assert skipped > 100 and apart_rows > 50, "the test poses should exercise the skip and apart fingers"
-    assert np.count_nonzero(every <= 0.0) > 50, "the test poses should touch the object often"
-
-
 def test_feature_pairs_are_the_masks_nonzero_pairs():
     """_feature_pairs expands (row, shape) pairs to (row, feature) pairs exactly as the mask would."""
     from eegrasp.planner.touch import _feature_pairs

@@ -62,7 +62,6 @@ class HandGeometry:
 
     geom: Geometry
     shapes: dict[str, np.ndarray]  # finger → indices of its shapes in geom
-    finger_of: np.ndarray  # (B,) the finger (its index in hand.fingers) each shape belongs to
 
 
 def moving_links(hand: Hand, finger: Finger) -> tuple[str, ...]:
@@ -93,11 +92,7 @@ def hand_geometry(hand: Hand) -> HandGeometry:
     geom = build_geometry(hand, links)
     by_link_pos = [owner[i] for i, n in enumerate(links) if (hand.collision or {}).get(n)]
     shape_owner = np.array([by_link_pos[li] for li in geom.shape_link], dtype=object)
-    shapes = {f.name: np.flatnonzero(shape_owner == f.name) for f in hand.fingers}
-    finger_of = np.full(geom.n_shapes, -1)
-    for i, f in enumerate(hand.fingers):
-        finger_of[shapes[f.name]] = i
-    out = HandGeometry(geom, shapes, finger_of)
+    out = HandGeometry(geom, {f.name: np.flatnonzero(shape_owner == f.name) for f in hand.fingers})
     _CACHE.clear()
     _CACHE[id(hand)] = (hand, out)
     return out
@@ -309,7 +304,8 @@ def path_regions(hand: Hand, ws: Workspace, sq: Superquadric, gap: float) -> Reg
     values = bounds[:, mine].min(axis=1)
     live = np.flatnonzero(values <= gap)
     if len(live):
-        vals, _ = feature_values(hg.geom, poses[live], sq, bounds[live], least_of=hg.finger_of)
+        force = np.where(np.isfinite(bounds[live]), np.minimum(bounds[live], 0.0) - 1.0, np.inf)  # every shape exactly
+        vals, _ = feature_values(hg.geom, poses[live], sq, force)
         values[live] = vals[:, mine].min(axis=1)
     band = np.flatnonzero((values >= -gap) & (values <= SURFACE_TOL))
     if len(band) < MAX_CANDIDATES:  # few samples in the band: move inside ones back to their first touch too

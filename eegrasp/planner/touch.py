@@ -312,10 +312,11 @@ _MESH_FIELDS = ("points", "point_count", "box_centre", "box_half", "face_count",
 def cached_mesh_parts(v: np.ndarray) -> list[Parts]:
     """_mesh_parts(v), read from the user's cache when these vertices were seen before (a mesh hull's
     features take ~60 ms each: 1.3 s for the Schunk SVH's 23 meshes, on every `plan`)."""
-    from eegrasp.arraycache import cached_arrays, content_key
+    from eegrasp.arraycache import cached_arrays, content_key, library_versions, source_digest
 
     v = np.ascontiguousarray(v, dtype=float)
-    key = content_key("mesh-features", repr((MESH_HULL_VERTICES, MESH_CELL, MESH_STEP, v.shape)).encode(), v.tobytes())
+    key = content_key("mesh-features", source_digest(__file__), library_versions("scipy", "numpy"),
+                      repr((MESH_HULL_VERTICES, MESH_CELL, MESH_STEP, v.shape)).encode(), v.tobytes())
     return _unpack_parts(cached_arrays("mesh-features", key, _MESH_FIELDS, lambda: _pack_parts(_mesh_parts(v)),
                                        _parts_consistent))
 
@@ -596,21 +597,15 @@ def _run_min(rows: np.ndarray, shapes: np.ndarray, v: np.ndarray) -> tuple[np.nd
 
 
 def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: np.ndarray | None = None,
-                   posed: Posed | None = None, least_of: np.ndarray | None = None
-                   ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+                   posed: Posed | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(N, B) value of each shape at each configuration (min over its features) and the argmin data.
 
     Shapes whose bound is positive keep the bound (they are certainly apart); the others are
     evaluated feature by feature, all pairs of a kind in one vectorised pass. The second result
     lets `touch_at` recover the contact. `posed`: the features already placed at these poses.
-
-    `least_of` (B,), a group per shape (a finger): each group's least value per row is wanted
-    exactly, also where the whole group is apart. Every shape that may touch is evaluated, then
-    the group's shape of least bound, then only the apart shapes whose bound does not exceed the
-    least value found: an apart shape's value (a point's radial distance, a face's distance) is at
-    least its bound, so the others (which keep their bounds) cannot hold the least value. (A
-    touching shape's value is an overlap certificate, not a distance: it has no such bound, so
-    shapes that may touch are never skipped.)
+    (A bound is not a bound on a touching shape's value, an overlap certificate; nor, on a mesh, on
+    an apart piece's face value, whose depth is the whole hull's: evaluate such shapes by giving them
+    a negative bound, as path_regions does for an exact least value.)
     """
     if bounds is None:
         bounds = shape_bounds(geom, poses, sq, posed)
@@ -619,38 +614,8 @@ def feature_values(geom: Geometry, poses: np.ndarray, sq: Superquadric, bounds: 
     vals = bounds.copy()
     best: dict[str, np.ndarray] = {"kind": np.full((N, B), -1), "world": np.zeros((N, B, 3)),
                                    "obj": np.zeros((N, B, 3))}
-    live = bounds <= 0.0
-    if least_of is None:
-        _evaluate(geom, R, t, sq, posed, live, vals, best)
-        return vals, best
-    apart = np.isfinite(bounds) & ~live
-    first = live | _least_in_groups(np.where(apart, bounds, np.inf), least_of)
-    _evaluate(geom, R, t, sq, posed, first, vals, best)
-    rest = apart & ~first
-    least = _group_minima(np.where(rest, np.inf, vals), least_of)
-    _evaluate(geom, R, t, sq, posed, rest & (bounds <= least), vals, best)
+    _evaluate(geom, R, t, sq, posed, bounds <= 0.0, vals, best)
     return vals, best
-
-
-def _least_in_groups(v: np.ndarray, owner: np.ndarray) -> np.ndarray:
-    """(N, B) mask of each row's finite least entry of v within each group of columns."""
-    out = np.zeros(v.shape, dtype=bool)
-    rows = np.arange(len(v))
-    for g in np.unique(owner):
-        cols = np.flatnonzero(owner == g)
-        j = np.argmin(v[:, cols], axis=1)
-        ok = np.isfinite(v[rows, cols[j]])
-        out[rows[ok], cols[j[ok]]] = True
-    return out
-
-
-def _group_minima(v: np.ndarray, owner: np.ndarray) -> np.ndarray:
-    """(N, B): each entry replaced by its row's least entry within its column's group."""
-    out = np.empty_like(v)
-    for g in np.unique(owner):
-        cols = np.flatnonzero(owner == g)
-        out[:, cols] = v[:, cols].min(axis=1, keepdims=True)
-    return out
 
 
 def _feature_pairs(r: np.ndarray, b: np.ndarray, start: np.ndarray, count: np.ndarray
