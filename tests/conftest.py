@@ -17,6 +17,19 @@ PROFILES = REPO / "profiles"
 OBJECTS = REPO / "objects"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _private_cache(tmp_path_factory: pytest.TempPathFactory):
+    """The suite's own cache folder (primitives, meshes, Sobol samples): results never depend on what a
+    developer's ~/.cache holds, and the suite leaves nothing there. Subprocesses inherit it."""
+    old = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
+    yield
+    if old is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = old
+
+
 def rosee_or_skip() -> Path:
     """Return the ROSEE reference folder, or skip the test with a clear reason when it is absent."""
     if not (ROSEE_CONFIGS / "urdf").is_dir():

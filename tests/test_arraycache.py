@@ -153,3 +153,57 @@ def test_sobol_points_are_scipys_and_read_back(cache, monkeypatch):
         np.savez(fh, u=ref * 2.0)  # outside [0, 1): rebuilt
     with pytest.raises(AssertionError, match="must not draw"):
         sobol_points(4, 120, 7)
+
+
+def _entry(cache: Path) -> Path:
+    (entry,) = (cache / "mesh-features").glob("*.npz")
+    return entry
+
+
+def test_hostile_entries_are_rebuilt_without_opening_or_allocating(cache, tmp_path):
+    """A FIFO (would block a reader), a symlink (a write must not follow it), a compressed member (a
+    zip bomb), a header declaring a huge array, a plain .npy and random bit flips: each is rebuilt
+    from the vertices, nothing raises, and the symlink's target is left alone."""
+    v = _icosahedron()
+    fresh = touch.cached_mesh_parts(v)
+    entry = _entry(cache)
+    good = entry.read_bytes()
+    with np.load(entry) as z:
+        arrays = {k: z[k] for k in z.files}
+
+    def rebuilt() -> None:
+        _same_parts(touch.cached_mesh_parts(v), fresh)
+        assert entry.is_file() and not entry.is_symlink() and entry.read_bytes() == good
+
+    entry.unlink()
+    os.mkfifo(entry)
+    rebuilt()  # returns at once: only a regular file is opened
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    entry.unlink()
+    entry.symlink_to(victim)
+    rebuilt()
+    assert victim.read_text() == "keep me"
+    with open(entry, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+    rebuilt()
+    np.save(entry.with_suffix(".tmp.npy"), arrays["points"])
+    os.replace(entry.with_suffix(".tmp.npy"), entry)
+    rebuilt()
+    # a member whose header claims 10^12 doubles while the file holds a few hundred
+    buf = bytearray(good)
+    at = buf.find(b"'shape': (")
+    assert at > 0
+    end = buf.find(b")", at)
+    fake = b"'shape': (1000000, 1000000"
+    buf[at:end] = fake + b" " * max(0, (end - at) - len(fake))
+    entry.write_bytes(bytes(buf))
+    rebuilt()
+    rng = np.random.default_rng(5)
+    for _ in range(150):  # single-bit flips anywhere: CRC, headers, directory, data
+        flipped = bytearray(good)
+        k = int(rng.integers(len(flipped)))
+        flipped[k] ^= 1 << int(rng.integers(8))
+        entry.write_bytes(bytes(flipped))
+        got = touch.cached_mesh_parts(v)
+        assert len(got) == len(fresh)

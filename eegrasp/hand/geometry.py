@@ -156,17 +156,23 @@ def _dae_unit(path: Path, file: object, place: str) -> float:
     return unit
 
 
+SELF_CONTAINED = (".dae", ".glb")  # trimesh formats whose geometry is all in the one file (cached by its bytes)
+
+
 def _cached_trimesh_arrays(path: Path, file: object, place: str) -> tuple[np.ndarray, np.ndarray]:
-    """_trimesh_arrays, read from the user's cache for a file of the same bytes (a COLLADA file takes
+    """_trimesh_arrays, read from the user's cache for a DAE/GLB file of the same bytes (a COLLADA file takes
     trimesh ~40 ms to parse, and its import ~0.2 s: 0.9 s of every Schunk SVH `plan`). An entry that
     fails validate_mesh is rebuilt from the file."""
-    from eegrasp.arraycache import cached_arrays, content_key
+    from eegrasp.arraycache import cached_arrays, content_key, library_versions, source_digest
 
+    if path.suffix.lower() not in SELF_CONTAINED:  # e.g. a .gltf's buffers live in other files
+        return _trimesh_arrays(path, file, place)
     try:
         data = path.read_bytes()
     except OSError:
         return _trimesh_arrays(path, file, place)  # its error names the file
-    key = content_key("mesh-files", path.suffix.lower().encode(), data)
+    key = content_key("mesh-files", source_digest(__file__), library_versions("trimesh", "pycollada", "numpy"),
+                      path.suffix.lower().encode(), data)
 
     def build() -> dict[str, np.ndarray]:
         v, f = _trimesh_arrays(path, file, place)
