@@ -63,11 +63,43 @@ def test_distinct_keeps_the_first_of_each_symmetric_pose():
     flip = np.diag([1.0, -1.0, -1.0])  # half-turn about the can's x axis
     spin = rotations.axis_angle(np.array([[0.0, 0.0, 1.0]]), np.array([0.3]))[0]  # about its axis
     p = np.array([0.0, 0.0, 0.22])
-    poses = {0: (R, p), 1: (R @ flip, p), 2: (R @ spin, p + 1e-3), 3: (R @ spin, p.copy()),
-             4: (rotations.axis_angle(np.array([[0.0, 1.0, 0.0]]), np.array([0.05]))[0] @ R, p),  # tilted
-             5: (rotations.axis_angle(np.array([[1.0, 0.0, 0.0]]), np.array([0.05]))[0] @ R, p)}  # palm x: its axis
-    assert distinct([0, 1, 2, 3, 4, 5], poses, sym) == [0, 2, 4]
-    assert distinct([2, 1, 0], poses, sym) == [2, 1]
+    rots = {0: R, 1: R @ flip, 2: R @ spin, 3: R @ spin,
+            4: rotations.axis_angle(np.array([[0.0, 1.0, 0.0]]), np.array([0.05]))[0] @ R,  # tilted
+            5: rotations.axis_angle(np.array([[1.0, 0.0, 0.0]]), np.array([0.05]))[0] @ R}  # palm x: its axis
+    pos = {i: p.copy() for i in rots} | {2: p + 1e-3}
+    no_load = {i: (rots[i], pos[i], np.zeros(6)) for i in rots}
+    assert distinct([0, 1, 2, 3, 4, 5], no_load, sym) == [0, 2, 4]
+    assert distinct([2, 1, 0], no_load, sym) == [2, 1]
+    # the load turns with the object (the search keeps it fixed in the object frame): gravity along the
+    # can's x axis is kept by the half-turn about x but reversed by the half-turn about y (and turned by
+    # a spin about the can's axis), so those are other grasps, with other forces
+    g_obj = np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+    def loaded(i: int, Rm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return Rm, p.copy(), np.concatenate([Rm @ g_obj[:3], Rm @ g_obj[3:]])
+
+    half_y = np.diag([-1.0, 1.0, -1.0])
+    poses = {0: loaded(0, R), 1: loaded(1, R @ flip), 2: loaded(2, R @ half_y), 3: loaded(3, R @ spin)}
+    assert distinct([0, 1, 2, 3], poses, sym) == [0, 2, 3]
+    assert distinct([0, 1, 2, 3], {i: (Rm, pp, np.zeros(6)) for i, (Rm, pp, _) in poses.items()}, sym) == [0]
+
+
+def test_distinct_compares_only_grasps_at_the_same_place(monkeypatch):
+    """Bucketed by position: 20,000 distinct grasps (a long --time run) are filtered with a pair comparison
+    only for the 100 copies, not the 2·10^8 of comparing every pair."""
+    from eegrasp.search import symmetry as symmetry_module
+
+    sym = symmetry(np.array([0.03, 0.03, 0.03]), np.array([1.0, 1.0]))  # a sphere: every rotation is one
+    rng = np.random.default_rng(2)
+    n = 20000
+    poses = {i: (np.eye(3), rng.uniform(-0.05, 0.05, 3), np.zeros(6)) for i in range(n)}
+    poses |= {n + i: (rotations.axis_angle(np.array([[0.0, 0.0, 1.0]]), np.array([1.0]))[0], poses[i][1].copy(),
+                      np.zeros(6)) for i in range(100)}  # 100 copies, turned
+    calls = []
+    real = symmetry_module._same_grasp
+    monkeypatch.setattr(symmetry_module, "_same_grasp", lambda a, b, s: calls.append(1) or real(a, b, s))
+    assert distinct(list(range(n + 100)), poses, sym) == list(range(n))
+    assert len(calls) == 100
 
 
 def test_search_prints_each_cylinder_grasp_once(tmp_path):
@@ -81,8 +113,10 @@ def test_search_prints_each_cylinder_grasp_once(tmp_path):
     assert "repeating another under the object's symmetry" in r.stderr
     o = docs[0]["object"]
     sym = symmetry(np.array(o["a"]), np.array(o["epsilon"]))
-    poses = [(np.array(d["object"]["rotation"]), np.array(d["object"]["position"])) for d in docs]
+    poses = [(np.array(d["object"]["rotation"]), np.array(d["object"]["position"]), np.array(d["wrench"]))
+             for d in docs]
     for i in range(len(poses)):
         for j in range(i):
             same_place = np.linalg.norm(poses[i][1] - poses[j][1]) < 1e-6
-            assert not (same_place and sym.same(poses[j][0].T @ poses[i][0])), (i, j)
+            same_load = np.allclose(poses[i][2], poses[j][2], rtol=0, atol=1e-9)
+            assert not (same_place and same_load and sym.same(poses[j][0].T @ poses[i][0])), (i, j)

@@ -295,6 +295,9 @@ def test_search_text_names_the_ranking_keys_in_order() -> None:
                      "robust: P(force closure) = 0.75, ε q25 = 0.0123 over 8 perturbations"]
     del doc["search"]["robust"]["disturbance_resisted"]  # a search document from before the push test
     assert [s for s in search_lines(doc) if "pushes" in s] == []
+    k0 = {"search": {"rank": 1, "candidate": 3, "robust": {"disturbance_resisted": 1.0, "perturbations": 0,
+                                                           "force_closure_probability": None, "epsilon_q25": None}}}
+    assert search_lines(k0)[-1] == "robust: no pose perturbations (K = 0): ranked on the pushes, then nominal ε"
 
 
 @pytest.mark.parametrize("field, value", [("search.robust.disturbance_resisted", "lots"),

@@ -252,7 +252,7 @@ def _rank(run: _Run, ctx: Context, pool: Pool) -> list[Grasp]:
     s = run.s
     t = time.perf_counter()
     ordered = sorted(run.found, key=lambda i: (-run.found[i][0].margin, i))
-    nominal = distinct(ordered, {i: (run.found[i][1], run.found[i][2]) for i in ordered},
+    nominal = distinct(ordered, {i: (run.found[i][1], run.found[i][2], ctx.wrench(run.found[i][1])) for i in ordered},
                        symmetry(ctx.shape.a, ctx.shape.eps))
     run.duplicates = len(ordered) - len(nominal)
     best = nominal[: ranked_pool(s.top)]

@@ -3,7 +3,8 @@
 Candidates come from points spread over the surface and rolls about the approach, so a symmetric object
 gives the same grasp from several candidates: on the shipped cylinder ranks 5 and 9 of the top 10 were
 one pose turned 180° about the can's x axis (the same solid in the palm, the same contacts, motors and
-forces). Such a pose is dropped after the first (highest nominal ε, then lowest candidate number).
+forces — when the load, which turns with the object, is the same in the palm too). Such a grasp is
+dropped after the first (highest nominal ε, then lowest candidate number).
 
 The proper rotations that map F(x) = (|x/a1|^(2/ε2) + |y/a2|^(2/ε2))^(ε2/ε1) + |z/a3|^(2/ε1) onto itself:
 sign changes of two axes (always: F takes absolute values); the x ↔ y swap when a1 = a2; a swap with z
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 POS_TOL = 1e-6  # m
+LOAD_TOL = 1e-9  # relative: the palm-frame load of both grasps
 ROT_TOL = 1e-6  # Frobenius norm of the rotation difference (≈ rad)
 _SAME = 1e-9  # relative: semi-axes or exponents taken as equal
 
@@ -78,12 +80,28 @@ def symmetry(a: np.ndarray, eps: np.ndarray) -> Symmetry:
     return Symmetry(np.array(mats), tuple(sorted(set(round_axes))))
 
 
-def distinct(order: list[int], poses: dict[int, tuple[np.ndarray, np.ndarray]], sym: Symmetry) -> list[int]:
-    """`order` without the poses (R, p of the object in the palm frame) that repeat an earlier one under
-    the object's symmetry."""
+def distinct(order: list[int], poses: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]], sym: Symmetry
+             ) -> list[int]:
+    """`order` without the grasps that repeat an earlier one: the same object position (R, p: the object
+    in the palm frame), a rotation of the object onto itself, and the same load in the palm frame w
+    (the load turns with the object: a half-turn that maps the solid onto itself can reverse it).
+    Positions are bucketed on the POS_TOL grid (each compared with its 27 neighbouring cells only)."""
     kept: list[int] = []
+    cells: dict[tuple[int, int, int], list[int]] = {}
     for i in order:
-        R, p = poses[i]
-        if not any(np.linalg.norm(poses[j][1] - p) < POS_TOL and sym.same(poses[j][0].T @ R) for j in kept):
+        R, p, w = poses[i]
+        c = np.floor(p / POS_TOL).astype(int)
+        near = [j for d in itertools.product((-1, 0, 1), repeat=3)
+                for j in cells.get((int(c[0] + d[0]), int(c[1] + d[1]), int(c[2] + d[2])), [])]
+        if not any(_same_grasp(poses[j], (R, p, w), sym) for j in near):
             kept.append(i)
+            cells.setdefault((int(c[0]), int(c[1]), int(c[2])), []).append(i)
     return kept
+
+
+def _same_grasp(a: tuple[np.ndarray, np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray, np.ndarray],
+                sym: Symmetry) -> bool:
+    (Ra, pa, wa), (Rb, pb, wb) = a, b
+    scale = max(1.0, float(np.abs(wa).max(initial=0.0)))
+    return bool(np.linalg.norm(pa - pb) < POS_TOL and np.abs(wa - wb).max(initial=0.0) <= LOAD_TOL * scale
+                and sym.same(Ra.T @ Rb))

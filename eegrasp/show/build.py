@@ -158,7 +158,7 @@ def search_lines(d: JsonObject) -> list[str]:
         out.append(f"search rank {s.get('rank')}, candidate {s.get('candidate')}")
         if rob and rob.get("disturbance_resisted") is not None:
             out.append(f"robust: pushes held {float(rob.get('disturbance_resisted') or 0):.2f} (the first ranking key)")
-        if rob and rob.get("force_closure_probability") is None:
+        if rob and rob.get("perturbations") == 0:
             out.append("robust: no pose perturbations (K = 0): ranked on the pushes, then nominal ε")
         elif rob:
             out.append(f"robust: P(force closure) = {float(rob.get('force_closure_probability') or 0):.2f}, "
