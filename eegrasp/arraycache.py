@@ -92,31 +92,50 @@ def cached_arrays(kind: str, key: str, fields: tuple[str, ...], build: Callable[
 def _read(path: Path, fields: tuple[str, ...], valid: Callable[[dict[str, np.ndarray]], bool]
           ) -> dict[str, np.ndarray] | None:
     """The entry's arrays, or None for anything but a regular, uncompressed, bounded `.npz` of numeric
-    arrays with exactly `fields` that passes `valid` (nothing else is opened or decoded)."""
+    arrays with exactly `fields` that passes `valid`. The file is opened without following a link and
+    without blocking (a FIFO), checked on that descriptor, and its zip directory is parsed only when
+    its end record counts exactly these members."""
     try:
-        st = os.lstat(path)
-        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_ENTRY_BYTES:  # no FIFO, device or symlink
-            return None
-        with zipfile.ZipFile(path) as zf:
-            infos = zf.infolist()
-            if (sorted(i.filename for i in infos) != sorted(f"{f}.npy" for f in fields)
-                    or any(i.compress_type != zipfile.ZIP_STORED or i.flag_bits & 0x1 for i in infos)
-                    or sum(i.file_size for i in infos) > MAX_ENTRY_BYTES):
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return None
+    try:
+        with os.fdopen(fd, "rb") as fh:
+            st = os.fstat(fh.fileno())
+            if not stat.S_ISREG(st.st_mode) or not 22 <= st.st_size <= MAX_ENTRY_BYTES:
                 return None
-            out = {}
-            for info in infos:
-                arr = _member(zf, info)
-                if arr is None:
-                    return None
-                out[info.filename[: -len(".npy")]] = arr
-        return out if valid(out) else None
+            fh.seek(st.st_size - 22)
+            end = fh.read(22)  # the end-of-central-directory record (np.savez writes no comment)
+            if end[:4] != b"PK\x05\x06" or int.from_bytes(end[10:12], "little") != len(fields) or end[20:22] != b"\0\0":
+                return None
+            fh.seek(0)
+            with zipfile.ZipFile(fh) as zf:
+                out = _members(zf, fields)
+        return out if out is not None and valid(out) else None
     except Exception:  # any damage (truncation, bad headers, CRC, shapes): rebuilt, never an error
         return None
 
 
+def _members(zf: zipfile.ZipFile, fields: tuple[str, ...]) -> dict[str, np.ndarray] | None:
+    """Every member as an array, or None unless they are exactly `fields`, stored, unencrypted and bounded."""
+    infos = zf.infolist()
+    if (sorted(i.filename for i in infos) != sorted(f"{f}.npy" for f in fields)
+            or any(i.compress_type != zipfile.ZIP_STORED or i.flag_bits & 0x1 for i in infos)
+            or sum(i.file_size for i in infos) > MAX_ENTRY_BYTES):
+        return None
+    out = {}
+    for info in infos:
+        arr = _member(zf, info)
+        if arr is None:
+            return None
+        out[info.filename[: -len(".npy")]] = arr
+    return out
+
+
 def _member(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray | None:
-    """One `.npy` member: its header read first, the data only if it is numeric and no larger than
-    the member (so a header cannot make this allocate more than the file holds)."""
+    """One `.npy` member: its header read first, the data only if it is numeric and exactly fills the
+    member (so a header cannot make this allocate more than the file holds, and the whole member is
+    read: zipfile checks its CRC at the end)."""
     fmt = np.lib.format
     with zf.open(info) as fh:
         version = fmt.read_magic(fh)
@@ -127,11 +146,12 @@ def _member(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray | None:
         else:
             return None
         count = int(np.prod(shape, dtype=np.int64)) if shape else 1
-        if dtype.kind not in "biuf" or dtype.hasobject or count < 0 or count * dtype.itemsize > info.file_size:
+        size = count * dtype.itemsize
+        if dtype.kind not in "biuf" or dtype.hasobject or count < 0 or fh.tell() + size != info.file_size:
             return None
-        data = fh.read(count * dtype.itemsize)
-    if len(data) != count * dtype.itemsize:
-        return None
+        data = fh.read(size)
+        if len(data) != size or fh.read(1):  # reading to the end verifies the CRC
+            return None
     return np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C").copy()
 
 
@@ -140,6 +160,8 @@ def _write(path: Path, arrays: dict[str, np.ndarray]) -> None:
     `path` is replaced, never followed)."""
     buf = io.BytesIO()
     np.savez(buf, allow_pickle=False, **arrays)
+    if buf.tell() > MAX_ENTRY_BYTES:  # would never be read back: not written
+        return
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

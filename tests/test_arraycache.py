@@ -4,6 +4,7 @@ EEGRASP_NO_CACHE or an unwritable folder only cost the time."""
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 
@@ -198,6 +199,25 @@ def test_hostile_entries_are_rebuilt_without_opening_or_allocating(cache, tmp_pa
     fake = b"'shape': (1000000, 1000000"
     buf[at:end] = fake + b" " * max(0, (end - at) - len(fake))
     entry.write_bytes(bytes(buf))
+    rebuilt()
+    for k in ("point_count", "face_count", "edge_count"):  # counts as floats: consistent shapes, wrong dtype
+        with open(entry, "wb") as fh:
+            np.savez(fh, **{**arrays, k: arrays[k].astype(float)})
+        rebuilt()
+    with open(entry, "wb") as fh:  # points at half precision: the same counts, other geometry
+        np.savez(fh, **{**arrays, "points": arrays["points"].astype(np.float16)})
+    rebuilt()
+    import zipfile
+
+    with zipfile.ZipFile(entry, "w") as zf:  # a member with bytes after its array (outside any CRC check)
+        for k, a in arrays.items():
+            data = io.BytesIO()
+            np.save(data, a)
+            zf.writestr(f"{k}.npy", data.getvalue() + (b"\0" * 8 if k == "points" else b""))
+    rebuilt()
+    with zipfile.ZipFile(entry, "w") as zf:  # thousands of members: refused by the end record's count
+        for k in range(5000):
+            zf.writestr(f"m{k}.npy", b"")
     rebuilt()
     rng = np.random.default_rng(5)
     for _ in range(150):  # single-bit flips anywhere: CRC, headers, directory, data

@@ -324,20 +324,25 @@ def cached_mesh_parts(v: np.ndarray) -> list[Parts]:
 def _pack_parts(parts: list[Parts]) -> dict[str, np.ndarray]:
     """A mesh's parts as flat arrays (its faces are all hull polygons: no rectangle, no disk)."""
     faces = [f for _, fs, _, _, _ in parts for f in fs]
-    return {"points": np.vstack([p for p, *_ in parts]), "point_count": np.array([len(p) for p, *_ in parts]),
+    return {"points": np.vstack([p for p, *_ in parts]),
+            "point_count": np.array([len(p) for p, *_ in parts], dtype=np.int64),
             "box_centre": np.array([c for *_, c, _ in parts]).reshape(-1, 3),
             "box_half": np.array([h for *_, h in parts]).reshape(-1, 3),
-            "face_count": np.array([len(fs) for _, fs, *_ in parts]),
+            "face_count": np.array([len(fs) for _, fs, *_ in parts], dtype=np.int64),
             "face_centre": np.array([f[0] for f in faces]).reshape(-1, 3),
             "face_normal": np.array([f[1] for f in faces]).reshape(-1, 3),
             "face_axes": np.array([f[2] for f in faces]).reshape(-1, 2, 3),
             "face_depth": np.array([f[5] for f in faces], dtype=float),
             "edges": np.vstack([f[6] for f in faces]) if faces else np.zeros((0, 3)),
-            "edge_count": np.array([len(f[6]) for f in faces], dtype=int)}
+            "edge_count": np.array([len(f[6]) for f in faces], dtype=np.int64)}
 
 
 def _parts_consistent(z: dict[str, np.ndarray]) -> bool:
-    """Whether a cache entry's arrays have the shapes and counts _pack_parts gives (else rebuilt)."""
+    """Whether a cache entry's arrays have the dtypes, shapes and counts _pack_parts gives (else rebuilt)."""
+    counts = ("point_count", "face_count", "edge_count")
+    if any(z[k].dtype != np.int64 or z[k].ndim != 1 or z[k].min(initial=0) < 0 for k in counts) or any(
+            z[k].dtype != np.float64 for k in _MESH_FIELDS if k not in counts):
+        return False
     n, f = len(z["point_count"]), len(z["edge_count"])
     shapes_ok = (z["points"].shape == (int(z["point_count"].sum()), 3) and z["box_centre"].shape == (n, 3)
                  and z["box_half"].shape == (n, 3) and z["face_count"].shape == (n,)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 POS_TOL = 1e-6  # m
-LOAD_TOL = 1e-9  # relative: the palm-frame load of both grasps
+LOAD_TOL = 1e-5  # relative: the palm-frame load of both grasps (10 × ROT_TOL: a load turned by ROT_TOL)
 ROT_TOL = 1e-6  # Frobenius norm of the rotation difference (≈ rad)
 _SAME = 1e-9  # relative: semi-axes or exponents taken as equal
 
