@@ -63,11 +63,9 @@ def sobol_points(d: int, n: int, seed: int) -> np.ndarray:
     """n scrambled Sobol points in [0, 1)^d (scipy.stats.qmc, seeded), read from the user's cache when
     this (d, n, seed) and scipy version were drawn before: importing scipy.stats costs ~0.3 s, paid by
     every plan of a hand with a multi-actuator finger (Allegro, Schunk SVH, Barrett)."""
-    from importlib.metadata import version
+    from eegrasp.arraycache import cached_arrays, content_key, library_versions
 
-    from eegrasp.arraycache import cached_arrays, content_key
-
-    key = content_key("sobol", f"{d} {n} {seed} scipy {version('scipy')}".encode())
+    key = content_key("sobol", library_versions("scipy"), f"{d} {n} {seed}".encode())
 
     def draw() -> dict[str, np.ndarray]:
         from scipy.stats import qmc  # lazy: scipy.stats costs ~0.3 s to import

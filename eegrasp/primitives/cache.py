@@ -26,9 +26,10 @@ if TYPE_CHECKING:
 
 
 def cache_dir() -> Path:
-    """The primitives cache folder (XDG base directory rules)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "eegrasp" / "primitives"
+    """The primitives cache folder, in eegrasp's cache folder (XDG base directory rules)."""
+    from eegrasp.arraycache import cache_root  # lazy: it imports numpy
+
+    return cache_root() / "primitives"
 
 
 def hand_key(hand: Hand, settings: ExtractSettings | None = None) -> str:
